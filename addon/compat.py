@@ -1,0 +1,36 @@
+"""Differences between Blender versions (4.2 LTS to 5.x), isolated in one place."""
+
+from __future__ import annotations
+
+import bpy
+
+VERSION = tuple(bpy.app.version)
+
+
+def set_volume_integration(cycles, biased: bool, step_rate: float) -> None:
+    """Ray marching (the integral) or null scattering (5.0+ only, stochastic)."""
+    cycles.volume_step_rate = step_rate
+    if hasattr(cycles, "volume_biased"):  # Blender 5.0 made null scattering the default
+        cycles.volume_biased = biased
+    elif not biased:
+        raise RuntimeError(f"Blender {bpy.app.version_string} has no null-scattering volumes; "
+                           "use a biased preset")
+
+
+def material_volume_settings(material) -> None:
+    """Linear interpolation of grids, the integral's trilinear convention."""
+    material.cycles.volume_interpolation = "LINEAR"
+
+
+def new_material(name: str):
+    """A material with a node tree (``use_nodes`` is implicit from Blender 5.0)."""
+    mat = bpy.data.materials.new(name)
+    if VERSION < (5, 0, 0):
+        mat.use_nodes = True
+    return mat
+
+
+def expose_bundled_modules() -> None:
+    """Make bpy's bundled modules (openvdb, OpenImageIO) importable (4.4+)."""
+    if hasattr(bpy.utils, "expose_bundled_modules"):
+        bpy.utils.expose_bundled_modules()

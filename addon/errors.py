@@ -1,0 +1,29 @@
+"""Errors volplot raises: a subclass per kind of failure; messages name the input and the fix."""
+
+
+class VolplotError(Exception):
+    """Base class of every error volplot raises on purpose."""
+
+
+class VolumeError(VolplotError, ValueError):
+    """An array, function or volume that cannot become a grid as given."""
+
+
+class ExpressionError(VolplotError, ValueError):
+    """An expression refused by the whitelist parser."""
+
+
+class TransferFunctionError(VolplotError, ValueError):
+    """A transfer function, colormap or preset that is invalid."""
+
+
+class VDBError(VolplotError, OSError):
+    """An OpenVDB file or module problem."""
+
+
+class SceneError(VolplotError, RuntimeError):
+    """A Blender scene that cannot be built or read back as asked."""
+
+
+class RenderError(VolplotError, RuntimeError):
+    """A render that failed or produced no image."""

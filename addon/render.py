@@ -1,0 +1,112 @@
+"""Cycles renders to float32 arrays and files.
+
+>>> result = render("check", resolution=(64, 64))  # doctest: +SKIP
+>>> result.rgba.shape, result.seconds  # doctest: +SKIP
+((64, 64, 4), 0.4)
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+from .errors import RenderError
+from .render_settings import RenderSettings
+from .scene import apply_settings, check_grid_binding
+
+_FORMATS = {".png": "PNG", ".exr": "OPEN_EXR", ".tif": "TIFF", ".tiff": "TIFF"}
+
+
+@dataclass
+class RenderResult:
+    """A render: linear RGBA (H, W, 4) with row 0 at the top, its wall time and settings."""
+
+    rgba: np.ndarray
+    seconds: float
+    settings: RenderSettings
+    files: list[Path]
+
+
+def render(settings: RenderSettings | str = "check", scene=None, resolution=None, samples=None,
+           paths=(), **changes) -> RenderResult:
+    """Render the scene with a preset and return the float image (plus optional files).
+
+    ``paths`` may name .png (8- or 16-bit per the preset's colour depth), .exr and .tif
+    files; each is written atomically from the same render.
+    """
+    scene = scene or bpy.context.scene
+    settings = apply_settings(_resolve(settings, resolution, samples, changes), scene)
+    if scene.camera is None:
+        raise RenderError("the scene has no camera; call volplot.scene.set_camera first")
+    for obj in scene.objects:
+        if obj.type == "VOLUME":
+            check_grid_binding(obj)
+    tmpdir = Path(tempfile.mkdtemp(prefix="volplot-render-"))
+    try:
+        exr = tmpdir / "render.exr"
+        _set_output(scene, "OPEN_EXR", "32")
+        scene.render.filepath = str(exr)
+        start = time.perf_counter()
+        bpy.ops.render.render(write_still=True, scene=scene.name)
+        seconds = time.perf_counter() - start
+        if not exr.exists():
+            raise RenderError(f"Cycles wrote no image to {exr}")
+        rgba = read_exr(exr)
+        files = [_save(scene, settings, Path(p)) for p in paths]
+    finally:
+        shutil.rmtree(tmpdir, ignore_errors=True)
+    return RenderResult(rgba=rgba, seconds=seconds, settings=settings, files=files)
+
+
+def _resolve(settings, resolution, samples, changes) -> RenderSettings:
+    from .render_settings import preset
+
+    return preset(settings, resolution=tuple(resolution) if resolution else None,
+                  samples=samples, **changes)
+
+
+def _set_output(scene, file_format: str, depth: str) -> None:
+    im = scene.render.image_settings
+    im.file_format = file_format
+    im.color_mode = "RGBA"
+    im.color_depth = depth
+    if file_format == "OPEN_EXR":
+        im.exr_codec = "ZIP"
+
+
+def _save(scene, settings: RenderSettings, path: Path) -> Path:
+    """Write the last render to ``path`` (format from the suffix) via a temporary file."""
+    fmt = _FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise RenderError(f"{path}: unknown image type; use one of {sorted(_FORMATS)}")
+    depth = "32" if fmt == "OPEN_EXR" else ("16" if settings.color_depth == "16" else "8")
+    _set_output(scene, fmt, depth)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        bpy.data.images["Render Result"].save_render(tmp, scene=scene)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_exr(path) -> np.ndarray:
+    """A float EXR as (H, W, 4) float32, row 0 at the top."""
+    img = bpy.data.images.load(str(path), check_existing=False)
+    try:
+        w, h = img.size
+        px = np.empty(w * h * 4, np.float32)
+        img.pixels.foreach_get(px)
+    finally:
+        bpy.data.images.remove(img)
+    return np.ascontiguousarray(px.reshape(h, w, 4)[::-1])

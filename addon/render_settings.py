@@ -1,0 +1,70 @@
+"""Render presets as plain data: the one place Cycles settings for plots are decided.
+
+``check`` is the reference caster's exact counterpart (Biased ray marching, a pixel-centre
+filter, nothing stochastic or clamped); ``publication`` anti-aliases; ``preview`` is fast;
+``unbiased`` (null scattering) is an explicit opt-in for comparison.
+
+>>> PRESETS["check"].pixel_filter
+'GAUSSIAN'
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from .errors import RenderError
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """Scene and Cycles settings for one kind of render."""
+
+    name: str
+    samples: int
+    pixel_filter: str  # GAUSSIAN | BLACKMAN_HARRIS | BOX
+    filter_width: float
+    biased: bool = True
+    step_rate: float = 1.0
+    resolution: tuple[int, int] | None = None
+    threads: int | None = None  # None: all cores
+    seed: int = 0
+    background: tuple[float, float, float] | str = (0.0, 0.0, 0.0)  # or "transparent"
+    file_format: str = "OPEN_EXR"  # OPEN_EXR | PNG | TIFF
+    color_depth: str = "32"
+
+    def with_(self, **changes) -> RenderSettings:
+        """A copy with some settings changed (unknown names raise)."""
+        unknown = set(changes) - set(self.__dataclass_fields__)
+        if unknown:
+            raise RenderError(f"unknown render settings {sorted(unknown)}; known: "
+                              f"{sorted(self.__dataclass_fields__)}")
+        return replace(self, **{k: v for k, v in changes.items() if v is not None})
+
+
+#: Width of the Gaussian filter that samples pixel centres (the checker's rays).
+PIXEL_CENTRE_WIDTH = 0.01
+
+PRESETS = {
+    "check": RenderSettings("check", samples=1, pixel_filter="GAUSSIAN",
+                            filter_width=PIXEL_CENTRE_WIDTH),
+    "preview": RenderSettings("preview", samples=4, pixel_filter="GAUSSIAN", filter_width=1.5,
+                              step_rate=2.0, resolution=(256, 256), file_format="PNG",
+                              color_depth="8"),
+    "publication": RenderSettings("publication", samples=64, pixel_filter="BLACKMAN_HARRIS",
+                                  filter_width=1.5, file_format="PNG", color_depth="16"),
+    "unbiased": RenderSettings("unbiased", samples=1024, pixel_filter="GAUSSIAN",
+                               filter_width=PIXEL_CENTRE_WIDTH, biased=False),
+}
+
+
+def preset(name_or_settings, **changes) -> RenderSettings:
+    """Look up a preset by name (or pass a RenderSettings through) and apply changes."""
+    if isinstance(name_or_settings, RenderSettings):
+        base = name_or_settings
+    else:
+        try:
+            base = PRESETS[name_or_settings]
+        except KeyError:
+            raise RenderError(f"unknown render preset {name_or_settings!r}; choose one of "
+                              f"{sorted(PRESETS)}") from None
+    return base.with_(**changes) if changes else base

@@ -1,0 +1,435 @@
+"""Blender scene building: volume objects, the emission–absorption material, cameras, settings.
+
+The only module that builds node trees. The material is the reference paper's optical model:
+grid value s → t = (s − vmin)/(vmax − vmin) → Color Ramp c(t) and opacity ramp α(t) →
+σ = −ln(1 − α)/unit_distance → Volume Absorption (colour black, density σ) + Emission
+(colour c, strength σ). Cycles then integrates L = ∫ c σ T ds + T · background.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+from . import compat
+from .errors import SceneError
+from .render_settings import RenderSettings, preset
+from .vdb import write_vdb
+from .version import __version__
+from .volume import Volume
+
+#: Opacity is clamped below 1 so that σ = −ln(1 − α)/d stays finite.
+ALPHA_MAX = 1.0 - 1e-6
+PROP_KEY = "volplot"
+
+
+# ------------------------------------------------------------------ volume files
+def cache_dir() -> Path:
+    """Folder for grids written for Blender (``$VOLPLOT_CACHE`` or ~/.cache/volplot/vdb)."""
+    root = os.environ.get("VOLPLOT_CACHE") or os.path.join(
+        os.path.expanduser("~"), ".cache", "volplot")
+    path = Path(root) / "vdb"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def content_hash(volume: Volume) -> str:
+    """Hash of values, geometry and fields: same content, same cached file."""
+    h = hashlib.blake2b(digest_size=16)
+    h.update(json.dumps([volume.name, volume.shape, volume.spacing, volume.origin,
+                         sorted(volume.fields), __version__]).encode())
+    for _, block in volume.slabs():
+        h.update(block.tobytes())
+    for name in sorted(volume.fields):
+        h.update(np.ascontiguousarray(volume.fields[name]).tobytes())
+    return h.hexdigest()
+
+
+def grid_file(volume: Volume, folder: Path | None = None) -> Path:
+    """Write (or reuse) the .vdb for a volume, named by its content hash."""
+    path = Path(folder or cache_dir()) / f"{volume.name}-{content_hash(volume)}.vdb"
+    if not path.exists():
+        write_vdb(path, volume, shell=True)
+    return path
+
+
+# ------------------------------------------------------------------ node trees
+def _nodes_spec(tf, grid: str, unit_distance: float, clip_planes, clip_box) -> tuple[list, list]:
+    """The material as data: (nodes, links). Each node: name, type, label, location, frame,
+    inputs {socket: value}, props {attr: value}."""
+    nodes = [
+        dict(name="attribute", type="ShaderNodeAttribute", label=f"Grid '{grid}'",
+             loc=(-1200, 0), frame="sample", props={"attribute_type": "GEOMETRY",
+                                                    "attribute_name": grid}),
+        dict(name="normalize", type="ShaderNodeMapRange", label="Data range → 0..1",
+             loc=(-1000, 0), frame="classify",
+             inputs={1: float(tf.vmin), 2: float(tf.vmax), 3: 0.0, 4: 1.0},
+             props={"clamp": True, "interpolation_type": "LINEAR", "data_type": "FLOAT"}),
+        dict(name="color_ramp", type="ShaderNodeValToRGB", label="Colour c(t)",
+             loc=(-800, 150), frame="classify"),
+        dict(name="opacity_ramp", type="ShaderNodeValToRGB", label="Opacity α(t)",
+             loc=(-800, -150), frame="classify"),
+        dict(name="alpha_max", type="ShaderNodeMath", label="α ≤ 1 − 1e-6", loc=(-500, -150),
+             frame="extinction", props={"operation": "MINIMUM"}, inputs={1: ALPHA_MAX}),
+        dict(name="transmit", type="ShaderNodeMath", label="1 − α", loc=(-320, -150),
+             frame="extinction", props={"operation": "SUBTRACT"}, inputs={0: 1.0}),
+        dict(name="log", type="ShaderNodeMath", label="ln(1 − α)", loc=(-140, -150),
+             frame="extinction", props={"operation": "LOGARITHM"}, inputs={1: math.e}),
+        dict(name="sigma", type="ShaderNodeMath", label="σ = −ln(1 − α) / unit distance",
+             loc=(40, -150), frame="extinction", props={"operation": "MULTIPLY"},
+             inputs={1: -1.0 / unit_distance}),
+        dict(name="absorption", type="ShaderNodeVolumeAbsorption", label="Absorption σ",
+             loc=(500, -150), frame="medium", inputs={"Color": (0.0, 0.0, 0.0, 1.0)}),
+        dict(name="emission", type="ShaderNodeEmission", label="Emission c·σ",
+             loc=(500, 100), frame="medium"),
+        dict(name="add", type="ShaderNodeAddShader", label="Emission + absorption",
+             loc=(700, 0), frame="medium"),
+        dict(name="output", type="ShaderNodeOutputMaterial", label="Output", loc=(900, 0)),
+    ]
+    links = [
+        ("attribute", "Fac", "normalize", 0),
+        ("normalize", 0, "color_ramp", 0),
+        ("normalize", 0, "opacity_ramp", 0),
+        ("opacity_ramp", "Alpha", "alpha_max", 0),
+        ("alpha_max", 0, "transmit", 1),
+        ("transmit", 0, "log", 0),
+        ("log", 0, "sigma", 0),
+        ("color_ramp", "Color", "emission", "Color"),
+        ("absorption", 0, "add", 0),
+        ("emission", 0, "add", 1),
+        ("add", 0, "output", "Volume"),
+    ]
+    sigma_out = ("sigma", 0)
+    clips = _clip_nodes(clip_planes, clip_box)
+    if clips:
+        mask_nodes, mask_links, mask_out = clips
+        nodes += mask_nodes
+        links += mask_links
+        nodes.append(dict(name="clipped", type="ShaderNodeMath", label="σ × inside",
+                          loc=(260, -150), frame="clip", props={"operation": "MULTIPLY"}))
+        links += [(*sigma_out, "clipped", 0), (*mask_out, "clipped", 1)]
+        sigma_out = ("clipped", 0)
+    links += [(*sigma_out, "absorption", "Density"), (*sigma_out, "emission", "Strength")]
+    return nodes, links
+
+
+def _clip_nodes(clip_planes, clip_box):
+    """Inside test on object coordinates: product of (n·(p − p0) ≥ 0) and the box test."""
+    tests = []
+    for i, (point, normal) in enumerate(clip_planes or ()):
+        n = np.asarray(normal, float)
+        n = n / np.linalg.norm(n)
+        offset = float(np.dot(n, np.asarray(point, float)))
+        tests.append((f"plane{i}", tuple(n), offset))
+    if clip_box is not None:
+        lo, hi = (np.asarray(v, float) for v in clip_box)
+        for axis in range(3):
+            e = np.zeros(3)
+            e[axis] = 1.0
+            tests.append((f"box{axis}lo", tuple(e), float(lo[axis])))
+            tests.append((f"box{axis}hi", tuple(-e), float(-hi[axis])))
+    if not tests:
+        return None
+    nodes = [dict(name="coords", type="ShaderNodeTexCoord", label="Object coordinates",
+                  loc=(-1200, -500), frame="clip")]
+    links = []
+    prev = None
+    for k, (name, normal, offset) in enumerate(tests):
+        y = -500 - 160 * k
+        nodes += [
+            dict(name=f"{name}.dot", type="ShaderNodeVectorMath", label=f"n·p, n={normal}",
+                 loc=(-1000, y), frame="clip", props={"operation": "DOT_PRODUCT"},
+                 inputs={1: normal}),
+            dict(name=f"{name}.test", type="ShaderNodeMath", label=f"n·p ≥ {offset:g}",
+                 loc=(-800, y), frame="clip", props={"operation": "GREATER_THAN"},
+                 inputs={1: offset}),
+        ]
+        links += [("coords", "Object", f"{name}.dot", 0),
+                  (f"{name}.dot", "Value", f"{name}.test", 0)]
+        if prev is None:
+            prev = (f"{name}.test", 0)
+        else:
+            nodes.append(dict(name=f"{name}.and", type="ShaderNodeMath", label="and",
+                              loc=(-600, y), frame="clip", props={"operation": "MULTIPLY"}))
+            links += [(*prev, f"{name}.and", 0), (f"{name}.test", 0, f"{name}.and", 1)]
+            prev = (f"{name}.and", 0)
+    return nodes, links, prev
+
+
+_FRAMES = {
+    "sample": "1 Sample the grid",
+    "classify": "2 Classify: transfer function",
+    "extinction": "3 Extinction from opacity",
+    "clip": "Clipping (inside test)",
+    "medium": "4 Emission–absorption medium",
+}
+
+
+def build_tree(tree, nodes: list, links: list) -> None:
+    """Replace a node tree's contents with a declarative description."""
+    tree.nodes.clear()
+    frames = {}
+    made = {}
+    for key, label in _FRAMES.items():
+        if any(n.get("frame") == key for n in nodes):
+            frame = tree.nodes.new("NodeFrame")
+            frame.name = f"volplot.frame.{key}"
+            frame.label = label
+            frames[key] = frame
+    for spec in nodes:
+        node = tree.nodes.new(spec["type"])
+        node.name = f"volplot.{spec['name']}"
+        node.label = spec.get("label", "")
+        node.location = spec.get("loc", (0, 0))
+        for attr, value in spec.get("props", {}).items():
+            setattr(node, attr, value)
+        for socket, value in spec.get("inputs", {}).items():
+            node.inputs[socket].default_value = value
+        if spec.get("frame") in frames:
+            node.parent = frames[spec["frame"]]
+        made[spec["name"]] = node
+    for a, out, b, inp in links:
+        tree.links.new(made[a].outputs[out], made[b].inputs[inp])
+
+
+def _fill_ramp(node, positions, values, interpolation: str) -> None:
+    """Set a Color Ramp's stops: values are (K, 3) colours or (K,) opacities (in alpha)."""
+    ramp = node.color_ramp
+    ramp.interpolation = interpolation
+    ramp.color_mode = "RGB"
+    while len(ramp.elements) > 1:
+        ramp.elements.remove(ramp.elements[-1])
+    for k, pos in enumerate(positions):
+        el = ramp.elements[0] if k == 0 else ramp.elements.new(float(pos))
+        el.position = float(pos)
+        v = np.atleast_1d(values[k]).astype(float)
+        el.color = (*v[:3], 1.0) if v.size >= 3 else (1.0, 1.0, 1.0, float(v[0]))
+
+
+def _read_ramp(node, channels: int):
+    els = node.color_ramp.elements
+    pos = np.array([e.position for e in els])
+    vals = np.array([tuple(e.color) for e in els])
+    return pos, (vals[:, :3] if channels == 3 else vals[:, 3]), node.color_ramp.interpolation
+
+
+def build_material(tf, grid: str, unit_distance: float, material=None, clip_planes=(),
+                   clip_box=None):
+    """The emission–absorption material for a TransferFunction (created or rebuilt in place)."""
+    from .ramp_fit import MAX_STOPS
+
+    if unit_distance <= 0 or not np.isfinite(unit_distance):
+        raise SceneError(f"unit distance must be positive, got {unit_distance}")
+    if getattr(tf, "scale", "linear") != "linear":
+        raise SceneError(f"the material implements linear transfer functions; {tf.scale!r} "
+                         "scale is applied by building the TF on transformed data")
+    mat = material or compat.new_material(f"volplot {grid}")
+    compat.material_volume_settings(mat)
+    nodes, links = _nodes_spec(tf, grid, unit_distance, clip_planes, clip_box)
+    build_tree(mat.node_tree, nodes, links)
+    spec = tf.to_ramps(MAX_STOPS)
+    t = mat.node_tree.nodes
+    _fill_ramp(t["volplot.color_ramp"], spec.color_positions, spec.colors_linear,
+               spec.interpolation)
+    _fill_ramp(t["volplot.opacity_ramp"], spec.opacity_positions, spec.opacity_values,
+               spec.interpolation)
+    mat[PROP_KEY] = json.dumps({"version": __version__, "grid": grid,
+                                "color_error": float(spec.color_error),
+                                "opacity_error": float(spec.opacity_error)})
+    return mat
+
+
+def read_material(material):
+    """Read a (possibly user-edited) volplot material back into a TransferFunction.
+
+    Returns ``(tf, unit_distance, grid_name)``; the values come from the nodes themselves.
+    """
+    from .ramp_fit import RampSpec
+    from .transfer import TransferFunction
+
+    t = material.node_tree.nodes if material.node_tree else {}
+    needed = ["volplot.attribute", "volplot.normalize", "volplot.color_ramp",
+              "volplot.opacity_ramp", "volplot.sigma"]
+    missing = [n for n in needed if n not in t]
+    if missing:
+        raise SceneError(f"material {material.name!r} is not a volplot material (missing nodes "
+                         f"{missing}); rebuild it with volplot.add_to_scene")
+    norm = t["volplot.normalize"]
+    vmin, vmax = norm.inputs[1].default_value, norm.inputs[2].default_value
+    cpos, colors, interp = _read_ramp(t["volplot.color_ramp"], 3)
+    opos, alphas, _ = _read_ramp(t["volplot.opacity_ramp"], 1)
+    spec = RampSpec(color_positions=cpos, colors_linear=colors, opacity_positions=opos,
+                    opacity_values=alphas, color_error=0.0, opacity_error=0.0,
+                    interpolation=interp)
+    unit_distance = -1.0 / t["volplot.sigma"].inputs[1].default_value
+    tf = TransferFunction.from_ramps(spec, vmin=vmin, vmax=vmax, unit_distance=unit_distance)
+    return tf, unit_distance, t["volplot.attribute"].attribute_name
+
+
+# ------------------------------------------------------------------ objects
+def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_distance=None,
+                 clip_planes=(), clip_box=None, folder=None):
+    """Add (or update in place) a Volume object rendered through a TransferFunction.
+
+    The .vdb is written once per content (hashed). The object has an identity transform
+    (spacing and origin live in the grid transform), full precision, clipping 0, object space.
+
+    >>> obj = add_to_scene(vol, tf)  # doctest: +SKIP
+    """
+    scene = scene or bpy.context.scene
+    name = name or volume.name
+    ud = float(unit_distance or getattr(tf, "unit_distance", None) or volume.default_unit_distance)
+    path = grid_file(volume, folder)
+    obj = bpy.data.objects.get(name)
+    if obj is not None and obj.type != "VOLUME":
+        raise SceneError(f"object {name!r} exists and is a {obj.type}, not a volume; "
+                         "pass another name")
+    data = obj.data if obj is not None else bpy.data.volumes.new(name)
+    data.filepath = str(path)
+    data.render.precision = "FULL"
+    data.render.clipping = 0.0
+    data.render.space = "OBJECT"
+    data.grids.load()
+    grids = {g.name for g in data.grids}
+    if volume.name not in grids:
+        raise SceneError(f"{path} has grids {sorted(grids)}, not {volume.name!r}")
+    mat = data.materials[0] if len(data.materials) else None
+    mat = build_material(tf, volume.name, ud, mat, clip_planes, clip_box)
+    if not len(data.materials):
+        data.materials.append(mat)
+    if obj is None:
+        obj = bpy.data.objects.new(name, data)
+        scene.collection.objects.link(obj)
+    obj.matrix_world = ((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1))
+    obj[PROP_KEY] = json.dumps({"grid": volume.name, "file": str(path), "unit_distance": ud,
+                                "units": volume.units})
+    return obj
+
+
+def check_grid_binding(obj) -> None:
+    """Raise if the material reads a grid the volume does not have (renders black silently)."""
+    data = obj.data
+    data.grids.load()
+    names = {g.name for g in data.grids}
+    for mat in data.materials:
+        for node in mat.node_tree.nodes if mat and mat.node_tree else ():
+            if node.bl_idname == "ShaderNodeAttribute" and node.attribute_name not in names:
+                raise SceneError(f"material {mat.name!r} reads grid {node.attribute_name!r} but "
+                                 f"{obj.name!r} has {sorted(names)}; fix the Attribute node name")
+
+
+# ------------------------------------------------------------------ camera
+def set_camera(camera, scene=None, name: str = "volplot camera"):
+    """Create or update the scene camera from a :class:`volplot.camera.Camera`."""
+    scene = scene or bpy.context.scene
+    obj = bpy.data.objects.get(name)
+    if obj is None:
+        obj = bpy.data.objects.new(name, bpy.data.cameras.new(name))
+        scene.collection.objects.link(obj)
+    cam = obj.data
+    cam.type = camera.projection
+    cam.lens = camera.lens
+    cam.sensor_width = camera.sensor_width
+    cam.sensor_fit = camera.sensor_fit
+    cam.ortho_scale = camera.ortho_scale
+    cam.shift_x, cam.shift_y = camera.shift_x, camera.shift_y
+    cam.clip_start, cam.clip_end = camera.clip_start, camera.clip_end
+    obj.matrix_world = _to_blender_matrix(camera.matrix_world())
+    scene.camera = obj
+    scene.render.resolution_x, scene.render.resolution_y = (int(v) for v in camera.resolution)
+    scene.render.resolution_percentage = 100
+    scene.render.pixel_aspect_x = float(camera.pixel_aspect)
+    scene.render.pixel_aspect_y = 1.0
+    return obj
+
+
+def _to_blender_matrix(m):
+    from mathutils import Matrix
+
+    return Matrix([list(map(float, row)) for row in np.asarray(m)])
+
+
+def read_camera(scene=None):
+    """The scene camera as a :class:`volplot.camera.Camera`."""
+    from .camera import Camera
+
+    scene = scene or bpy.context.scene
+    if scene.camera is None:
+        raise SceneError("the scene has no camera; add one or pass camera=")
+    cam = scene.camera.data
+    r = scene.render
+    scale = r.resolution_percentage / 100.0
+    return Camera.from_matrix_world(
+        np.array(scene.camera.matrix_world),
+        projection=cam.type, lens=cam.lens, sensor_width=cam.sensor_width,
+        sensor_fit=cam.sensor_fit, ortho_scale=cam.ortho_scale, shift_x=cam.shift_x,
+        shift_y=cam.shift_y, clip_start=cam.clip_start, clip_end=cam.clip_end,
+        resolution=(int(r.resolution_x * scale), int(r.resolution_y * scale)),
+        pixel_aspect=r.pixel_aspect_x / r.pixel_aspect_y,
+    )
+
+
+# ------------------------------------------------------------------ settings
+def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings:
+    """Set everything the factory settings leave wrong for a plot (see render_settings)."""
+    settings = preset(settings)
+    scene = scene or bpy.context.scene
+    r = scene.render
+    r.engine = "CYCLES"
+    c = scene.cycles
+    c.device = "CPU"
+    c.samples = settings.samples
+    c.seed = settings.seed
+    c.use_adaptive_sampling = False
+    c.use_denoising = False
+    c.sample_clamp_direct = 0.0
+    c.sample_clamp_indirect = 0.0
+    c.pixel_filter_type = settings.pixel_filter
+    c.filter_width = settings.filter_width
+    c.film_exposure = 0.0
+    c.max_bounces = 0
+    c.volume_bounces = 0
+    c.transparent_max_bounces = 0
+    compat.set_volume_integration(c, settings.biased, settings.step_rate)
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = 0.0
+    scene.view_settings.gamma = 1.0
+    scene.display_settings.display_device = "sRGB"
+    if settings.threads:
+        r.threads_mode = "FIXED"
+        r.threads = settings.threads
+    else:
+        r.threads_mode = "AUTO"
+    if settings.resolution:
+        r.resolution_x, r.resolution_y = settings.resolution
+        r.resolution_percentage = 100
+    _set_background(scene, settings.background)
+    return settings
+
+
+def _set_background(scene, background) -> None:
+    world = scene.world or bpy.data.worlds.new("volplot world")
+    scene.world = world
+    tree = world.node_tree
+    transparent = isinstance(background, str)
+    if transparent and background != "transparent":
+        raise SceneError(f"background {background!r}: use an RGB triple or 'transparent'")
+    colour = (0.0, 0.0, 0.0) if transparent else tuple(float(v) for v in background)
+    build_tree(tree, [
+        dict(name="background", type="ShaderNodeBackground", label="Background (linear RGB)",
+             loc=(0, 0), inputs={"Color": (*colour, 1.0), "Strength": 1.0}),
+        dict(name="output", type="ShaderNodeOutputWorld", label="Output", loc=(250, 0)),
+    ], [("background", 0, "output", "Surface")])
+    scene.render.film_transparent = transparent
+
+
+def new_scene() -> None:
+    """Empty the current file (factory settings, no objects) for a scripted plot."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)

@@ -1,0 +1,322 @@
+"""Volume ⇄ OpenVDB grids and files: transforms, sparse pruning, metadata, atomic writes.
+
+The grid transform maps index ``(i, j, k)`` to ``origin + (i, j, k) * spacing``, so Blender
+places voxel centres in world space where the Volume says they are.
+
+>>> import numpy as np, volplot
+>>> v = volplot.Volume.from_array(np.eye(4)[None].repeat(3, 0), spacing=(0.7, 0.7, 1.1))
+>>> report = v.write_vdb("/tmp/doctest.vdb")  # doctest: +SKIP
+>>> volplot.read_vdb("/tmp/doctest.vdb").spacing  # doctest: +SKIP
+(0.7, 0.7, 1.1)
+"""
+
+from __future__ import annotations
+
+import glob
+import importlib
+import importlib.util
+import json
+import os
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import VDBError
+from .version import __version__
+from .volume import Volume
+
+_MODULE = None
+METADATA_KEY = "volplot"
+
+
+def openvdb_module():
+    """The OpenVDB Python module: bpy's bundled one, ``pyopenvdb`` (Blender < 4.4) or Debian's.
+
+    Found without starting Blender: when bpy is installed but not imported, its bundled
+    site-packages folder is added to ``sys.path``.
+    """
+    global _MODULE
+    if _MODULE is not None:
+        return _MODULE
+    for name in ("openvdb", "pyopenvdb"):
+        try:
+            _MODULE = importlib.import_module(name)
+            return _MODULE
+        except ImportError:
+            pass
+    bpy = sys.modules.get("bpy")
+    if bpy is not None and hasattr(bpy.utils, "expose_bundled_modules"):
+        bpy.utils.expose_bundled_modules()
+    else:
+        for folder in _bpy_bundled_site_packages():
+            if folder not in sys.path:
+                sys.path.append(folder)
+    for name in ("openvdb", "pyopenvdb"):
+        try:
+            _MODULE = importlib.import_module(name)
+            return _MODULE
+        except ImportError:
+            pass
+    raise VDBError(
+        "no OpenVDB Python module found; install the bpy wheel (pip install bpy==5.0.1, which "
+        "bundles openvdb), run inside Blender, or on Debian install python3-openvdb"
+    )
+
+
+def _bpy_bundled_site_packages() -> list[str]:
+    spec = importlib.util.find_spec("bpy")
+    if spec is None or not spec.submodule_search_locations:
+        return []
+    root = spec.submodule_search_locations[0]
+    return sorted(glob.glob(os.path.join(root, "*", "python", "lib", "python3*", "site-packages")))
+
+
+@dataclass(frozen=True)
+class WriteReport:
+    """What a write stored: path, active voxels per grid, file and dense sizes in bytes."""
+
+    path: Path
+    active_voxels: dict[str, int]
+    file_bytes: int
+    dense_bytes: int
+
+    @property
+    def ratio(self) -> float:
+        """File size as a fraction of the dense float32 size."""
+        return self.file_bytes / max(self.dense_bytes, 1)
+
+    def __str__(self) -> str:
+        counts = ", ".join(f"{k}: {v} active" for k, v in self.active_voxels.items())
+        return (f"{self.path} ({counts}; {self.file_bytes / 2**20:.2f} MiB, "
+                f"{100 * self.ratio:.1f}% of dense)")
+
+
+def to_grids(volume: Volume, background: float = 0.0, tolerance: float = 0.0,
+             shell: bool = False) -> list:
+    """OpenVDB grids for the volume's primary field and each extra field.
+
+    Voxels within ``tolerance`` of ``background`` are inactive and pruned. Data are copied
+    slab by slab, so a memmap or zarr source never needs to fit in memory. ``shell=True``
+    also activates (at the background value) every voxel next to an active one, including
+    one voxel outside the array: Cycles bounds its ray marching by active leaves, and
+    without that shell it drops the trilinear fall-off of data that touches a leaf or the
+    array border (design.md, "the border trap").
+    """
+    vdb = openvdb_module()
+    if tolerance < 0 or not np.isfinite(tolerance):
+        raise VDBError(f"tolerance must be a finite number ≥ 0, got {tolerance}")
+    transform = _transform(vdb, volume.spacing, volume.origin)
+    grids = []
+    sources = [(volume.name, volume)] + [
+        (name, Volume(arr, volume.spacing, volume.origin, name)) for name, arr in
+        volume.fields.items()
+    ]
+    for name, vol in sources:
+        if shell:
+            grid = _shell_grid(vdb, vol, background, tolerance)
+        else:
+            grid = vdb.Int32Grid(int(background)) if vol.is_labels else vdb.FloatGrid(background)
+            for i0, block in vol.slabs():
+                grid.copyFromArray(block, (i0, 0, 0), tolerance)
+        grid.prune(tolerance)
+        grid.name = name
+        grid.transform = transform
+        _write_metadata(grid, volume, name)
+        grids.append(grid)
+    return grids
+
+
+def write_vdb(path, volume: Volume, background: float = 0.0, tolerance: float = 0.0,
+              overwrite: bool = True, shell: bool = False) -> WriteReport:
+    """Write a Volume (and its fields, as named grids) to ``path`` atomically.
+
+    The file is written to a temporary name in the same folder and renamed over the
+    target, so an interrupted write never leaves a half file where a good one was.
+    """
+    path = Path(path)
+    if path.suffix.lower() != ".vdb":
+        raise VDBError(f"{path}: OpenVDB files must end in .vdb")
+    if path.exists() and not overwrite:
+        raise VDBError(f"{path} exists; pass overwrite=True to replace it")
+    if not path.parent.is_dir():
+        raise VDBError(f"{path.parent} is not a folder; create it first")
+    grids = to_grids(volume, background, tolerance, shell)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".vdb.part", dir=path.parent)
+    os.close(fd)
+    try:
+        openvdb_module().write(tmp, grids=grids, metadata={"creator": f"volplot {__version__}"})
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    n = int(np.prod(volume.shape))
+    return WriteReport(
+        path=path,
+        active_voxels={g.name: int(g.activeVoxelCount()) for g in grids},
+        file_bytes=path.stat().st_size,
+        dense_bytes=4 * n * len(grids),
+    )
+
+
+def read_vdb(path, name: str | None = None) -> Volume:
+    """Read one grid (``name``, or the first) of a .vdb file as a Volume with its fields.
+
+    Grids written by volplot come back with their exact shape and metadata; other files
+    give the active voxel bounding box, with spacing and origin from the grid transform.
+    """
+    volumes = read_vdb_all(path)
+    if name is None:
+        name = next(iter(volumes))
+    if name not in volumes:
+        raise VDBError(f"{path} has no grid {name!r}; it holds {sorted(volumes)}")
+    primary = volumes.pop(name)
+    for other, vol in volumes.items():
+        if vol.shape == primary.shape and np.allclose(vol.origin, primary.origin):
+            primary.fields[other] = vol.array()
+    return primary
+
+
+def read_vdb_all(path) -> dict[str, Volume]:
+    """Every scalar grid of a .vdb file, by name, as Volumes."""
+    path = Path(path)
+    vdb = openvdb_module()
+    if not path.is_file():
+        raise VDBError(f"{path} does not exist")
+    try:
+        grids, _ = vdb.readAll(str(path))
+    except Exception as exc:  # openvdb raises bare RuntimeError/ValueError
+        raise VDBError(f"{path} is not a readable OpenVDB file ({exc})") from None
+    out = {}
+    for grid in grids:
+        if grid.valueTypeName not in ("float", "double", "int32", "int64", "bool"):
+            continue
+        out[grid.name] = _grid_to_volume(grid, path)
+    if not out:
+        raise VDBError(f"{path} holds no scalar grids")
+    return out
+
+
+def vdb_info(path) -> list[dict]:
+    """Per-grid metadata of a .vdb file without loading voxel data."""
+    vdb = openvdb_module()
+    try:
+        return [dict(g.metadata, name=g.name) for g in vdb.readAllGridMetadata(str(path))]
+    except Exception as exc:
+        raise VDBError(f"{path} is not a readable OpenVDB file ({exc})") from None
+
+
+# ---------------------------------------------------------------------- helpers
+def _shell_grid(vdb, vol: Volume, background: float, tolerance: float):
+    """A grid of ``vol`` whose active set is dilated by one voxel (values unchanged).
+
+    While copying, the grid background is a sentinel that no value equals, so
+    copyFromArray activates the background-valued shell voxels too; switching the
+    background back turns the inactive sentinels into the true background.
+    """
+    lo, _ = vol.value_range
+    sentinel = float(np.floor(min(lo, background) - 1.0 - abs(lo)))
+    grid = (vdb.Int32Grid(int(sentinel)) if vol.is_labels else vdb.FloatGrid(sentinel))
+    nx = vol.shape[0]
+    slabs = vol.slabs()
+    current = next(slabs)
+    previous_plane = None
+    for nxt in (*slabs, None):
+        i0, block = current
+        i1 = i0 + block.shape[0]
+        fill = block.dtype.type(background)
+        ext = np.pad(block, ((1, 1), (1, 1), (1, 1)), constant_values=fill)
+        if previous_plane is not None:
+            ext[0, 1:-1, 1:-1] = previous_plane
+        if nxt is not None:
+            ext[-1, 1:-1, 1:-1] = nxt[1][0]
+        active = np.abs(ext.astype(np.float64) - background) > tolerance
+        out = np.where(_dilate(active), ext, ext.dtype.type(sentinel))
+        first = 0 if i0 == 0 else 1
+        last = out.shape[0] if i1 == nx else out.shape[0] - 1
+        grid.copyFromArray(np.ascontiguousarray(out[first:last]), (i0 - 1 + first, -1, -1), 0.0)
+        previous_plane = block[-1]
+        current = nxt
+    grid.background = background
+    return grid
+
+
+def _dilate(mask: np.ndarray) -> np.ndarray:
+    """Boolean 3×3×3 dilation (26-neighbourhood), same shape."""
+    out = mask.copy()
+    for axis in range(3):
+        shifted = out.copy()
+        sl_lo = [slice(None)] * 3
+        sl_hi = [slice(None)] * 3
+        sl_lo[axis], sl_hi[axis] = slice(1, None), slice(None, -1)
+        shifted[tuple(sl_lo)] |= out[tuple(sl_hi)]
+        shifted[tuple(sl_hi)] |= out[tuple(sl_lo)]
+        out = shifted
+    return out
+
+
+def _transform(vdb, spacing, origin):
+    sx, sy, sz = spacing
+    ox, oy, oz = origin
+    # OpenVDB matrices act on row vectors: translation sits in the last row.
+    return vdb.createLinearTransform([[sx, 0, 0, 0], [0, sy, 0, 0], [0, 0, sz, 0],
+                                      [ox, oy, oz, 1]])
+
+
+def _write_metadata(grid, volume: Volume, name: str) -> None:
+    info = {
+        "version": __version__,
+        "name": name,
+        "primary": volume.name,
+        "units": volume.units,
+        "shape": list(volume.shape),
+        "spacing": list(volume.spacing),
+        "origin": list(volume.origin),
+        "provenance": volume.provenance,
+    }
+    if name == volume.name:
+        info["value_range"] = list(volume.value_range)
+    grid[METADATA_KEY] = json.dumps(info, sort_keys=True)
+    grid["units"] = volume.units
+    if name == volume.name:
+        grid["value_min"], grid["value_max"] = (float(v) for v in volume.value_range)
+
+
+def _grid_to_volume(grid, path: Path) -> Volume:
+    info = {}
+    meta = grid.metadata
+    if METADATA_KEY in meta:
+        try:
+            info = json.loads(meta[METADATA_KEY])
+        except ValueError:
+            raise VDBError(f"{path}: grid {grid.name!r} has corrupt volplot metadata") from None
+    if "shape" in info:
+        lo = (0, 0, 0)
+        shape = tuple(info["shape"])
+    else:
+        lo, hi = grid.evalActiveVoxelBoundingBox()
+        shape = tuple(int(h - a + 1) for a, h in zip(lo, hi))
+        if min(shape) < 1:
+            raise VDBError(f"{path}: grid {grid.name!r} has no active voxels")
+    dtype = np.int32 if grid.valueTypeName.startswith("int") else np.float32
+    arr = np.zeros(shape, dtype)
+    grid.copyToArray(arr, tuple(int(v) for v in lo))
+    origin = np.asarray(grid.transform.indexToWorld(tuple(float(v) for v in lo)))
+    unit = np.asarray(grid.transform.indexToWorld((1.0, 1.0, 1.0))) - np.asarray(
+        grid.transform.indexToWorld((0.0, 0.0, 0.0)))
+    vrange = info.get("value_range")
+    if vrange is None:
+        vrange = (float(arr.min()), float(arr.max()))
+    prov = dict(info.get("provenance", {}))
+    prov.setdefault("file", str(path))
+    return Volume(
+        data=arr,
+        spacing=tuple(float(v) for v in info.get("spacing", unit)),
+        origin=tuple(float(v) for v in info.get("origin", origin)),
+        name=grid.name,
+        units=str(info.get("units", meta.get("units", ""))),
+        value_range=(float(vrange[0]), float(vrange[1])),
+        provenance=prov,
+    )

@@ -1,0 +1,399 @@
+"""`Volume`: a scalar field sampled on a regular grid, indexed ``[x, y, z]``.
+
+Voxel ``(i, j, k)`` is a point sample at ``origin + (i, j, k) * spacing`` in world units.
+Values reach the grid exactly as given: nothing is shifted, rescaled or zeroed silently.
+
+Example::
+
+    >>> import numpy as np, volplot
+    >>> v = volplot.Volume.from_array(np.ones((4, 5, 6)), spacing=(0.7, 0.7, 1.1), units="mm")
+    >>> v.shape, v.value_range
+    ((4, 5, 6), (1.0, 1.0))
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .errors import VolumeError
+
+#: Largest integer magnitude float32 holds exactly.
+FLOAT32_EXACT_INT = 2**24
+#: Bytes of float32 read per slab when a source is converted or written piecewise.
+SLAB_BYTES = 64 * 2**20
+
+Bounds = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
+
+
+@dataclass(eq=False)
+class Volume:
+    """A field on a regular grid plus what a plot needs to label it.
+
+    ``data`` is float32 (or int32 for label volumes) indexed ``[x, y, z]``; it may be a
+    lazy slab source (a numpy memmap, zarr, h5py or dask array) that is read one x-slab at a
+    time when written. ``fields`` holds extra named grids of the same shape (for example
+    ``gradient_magnitude`` or a second quantity that drives colour).
+    """
+
+    data: Any
+    spacing: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    name: str = "density"
+    units: str = ""
+    value_range: tuple[float, float] = (0.0, 0.0)
+    provenance: dict = field(default_factory=dict)
+    fields: dict[str, np.ndarray] = field(default_factory=dict)
+
+    # ----------------------------------------------------------------- constructors
+    @classmethod
+    def from_array(
+        cls,
+        a,
+        spacing=(1.0, 1.0, 1.0),
+        origin=(0.0, 0.0, 0.0),
+        name: str = "density",
+        units: str = "",
+        nan: str | float | None = None,
+        labels: bool = False,
+        provenance: dict | None = None,
+    ) -> Volume:
+        """Wrap a 3-D array indexed ``[x, y, z]``.
+
+        Any real dtype: bool and integers keep exact values (float32 holds integers up to
+        2**24; beyond that pass ``labels=True`` to keep an int32 grid). float64 is converted
+        to float32 and a warning is recorded when values lose precision. NaN and Inf are
+        refused unless ``nan="background"`` (replace by 0) or ``nan=<value>``.
+        numpy memmaps and other sliceable arrays (zarr, h5py, dask) are not loaded: they are
+        checked and written slab by slab.
+
+        >>> Volume.from_array(np.arange(8).reshape(2, 2, 2), labels=True).data.dtype
+        dtype('int32')
+        """
+        shape = _check_shape(a)
+        spacing = _triple(spacing, "spacing", positive=True)
+        origin = _triple(origin, "origin")
+        dtype = np.dtype(getattr(a, "dtype", np.asarray(a).dtype))
+        if dtype.kind not in "biuf":
+            raise VolumeError(
+                f"array dtype {dtype} is not real numbers; pass bool, integer or float data "
+                "(complex data: pass np.abs(a) or a.real)"
+            )
+        nan_value = _nan_replacement(nan)
+        prov = {"source": "array", "shape": list(shape), "dtype": str(dtype)}
+        prov.update(provenance or {})
+        lazy = _is_lazy(a)
+        target = np.int32 if labels else np.float32
+        if labels and dtype.kind == "f":
+            raise VolumeError(
+                f"labels=True needs integer or bool data, got {dtype}; round it first "
+                "(np.rint(a).astype(int)) if the values are class numbers"
+            )
+        report = _Scan()
+        if lazy:
+            for _, slab in _slabs(a, shape):
+                report.add(slab, dtype, target)
+            data = a
+            prov["lazy"] = type(a).__name__
+        else:
+            arr = np.asarray(a)
+            report.add(arr, dtype, target)
+            data = (_convert(arr, target, nan_value) if report.bad
+                    else arr.astype(target, copy=False))
+            data = np.ascontiguousarray(data)
+        report.finish(shape, nan, prov)
+        if lazy and report.bad:
+            raise VolumeError(
+                f"{report.bad} NaN/Inf values in a lazily read {type(a).__name__}; replacing "
+                "them needs the data in memory: load it (np.asarray(a)) and pass nan=..."
+            )
+        vmin, vmax = report.range(nan_value)
+        return cls(
+            data=data,
+            spacing=spacing,
+            origin=origin,
+            name=_check_name(name),
+            units=str(units),
+            value_range=(vmin, vmax),
+            provenance=prov,
+        )
+
+    @classmethod
+    def from_function(
+        cls, f: Callable, bounds: Bounds, shape, name: str = "density", units: str = "", **kw
+    ) -> Volume:
+        """Sample a vectorised callable ``f(x, y, z)`` at the grid points of ``bounds``.
+
+        Sample ``i`` along x lies at ``x0 + i * (x1 - x0) / (nx - 1)`` (both ends included).
+        Evaluated in slabs with broadcast coordinate axes, on all cores.
+
+        >>> v = Volume.from_function(lambda x, y, z: x + 0 * y * z, ((0, 1),) * 3, (3, 3, 3))
+        >>> float(v.data[2, 0, 0])
+        1.0
+        """
+        from .gridfunc import evaluate_on_grid
+
+        values = evaluate_on_grid(f, bounds, shape)
+        how = {"source": "function", "function": getattr(f, "__qualname__", repr(f))}
+        return cls._from_samples(values, bounds, how, name, units, **kw)
+
+    @classmethod
+    def from_expression(
+        cls, text: str, bounds: Bounds, shape, name: str = "density", units: str = "", **kw
+    ) -> Volume:
+        """Sample an expression in x, y, z (whitelist parser, never ``eval``).
+
+        >>> v = Volume.from_expression("x**2 + y**2 + z**2 - x**4 - y**4 - z**4",
+        ...                            ((-1, 1),) * 3, (32, 32, 32))
+        >>> v.shape
+        (32, 32, 32)
+        """
+        from .expression import compile_expression
+        from .gridfunc import evaluate_on_grid
+
+        values = evaluate_on_grid(compile_expression(text), bounds, shape)
+        return cls._from_samples(values, bounds, {"source": "expression", "expression": text},
+                                 name, units, **kw)
+
+    @classmethod
+    def _from_samples(cls, values, bounds, how, name, units, **kw) -> Volume:
+        shape = values.shape
+        lo = [float(b[0]) for b in bounds]
+        spacing = [
+            (float(b[1]) - float(b[0])) / (n - 1) if n > 1 else 1.0 for b, n in zip(bounds, shape)
+        ]
+        how["bounds"] = [[float(b[0]), float(b[1])] for b in bounds]
+        return cls.from_array(values, spacing=spacing, origin=lo, name=name, units=units,
+                              provenance=how, **kw)
+
+    # ------------------------------------------------------------------- geometry
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """Number of samples along x, y, z."""
+        return tuple(int(n) for n in self.data.shape)
+
+    @property
+    def is_labels(self) -> bool:
+        """True for integer class volumes (kept as an int32 grid)."""
+        return np.dtype(self.data.dtype) == np.int32
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """World positions of the first and last voxel centres, shape (2, 3)."""
+        lo = np.asarray(self.origin, float)
+        hi = lo + (np.asarray(self.shape) - 1) * np.asarray(self.spacing, float)
+        return np.stack([lo, hi])
+
+    @property
+    def default_unit_distance(self) -> float:
+        """Opacity unit distance as in VTK/PyVista: diagonal / (mean dimension − 1)."""
+        diag = float(np.linalg.norm(self.bounds[1] - self.bounds[0]))
+        return diag / max(float(np.mean(self.shape)) - 1.0, 1.0)
+
+    def index_to_world(self, ijk) -> np.ndarray:
+        """World position of (fractional) voxel indices ``(..., 3)``."""
+        return np.asarray(self.origin) + np.asarray(ijk, float) * np.asarray(self.spacing)
+
+    def world_to_index(self, xyz) -> np.ndarray:
+        """Fractional voxel indices of world positions ``(..., 3)``."""
+        return (np.asarray(xyz, float) - np.asarray(self.origin)) / np.asarray(self.spacing)
+
+    # ----------------------------------------------------------------------- data
+    def array(self) -> np.ndarray:
+        """The values in memory (reads a lazy source whole)."""
+        if isinstance(self.data, np.ndarray) and not isinstance(self.data, np.memmap):
+            return self.data
+        target = np.int32 if self.is_labels else np.float32
+        return np.ascontiguousarray(np.asarray(self.data[...]), dtype=target)
+
+    def slabs(self, slab_bytes: int = SLAB_BYTES):
+        """Yield ``(i0, block)``: C-contiguous x-slabs in the grid's dtype, bounded in size."""
+        target = np.int32 if self.is_labels else np.float32
+        for i0, block in _slabs(self.data, self.shape, slab_bytes):
+            yield i0, np.ascontiguousarray(block, dtype=target)
+
+    def with_gradient_magnitude(self, name: str = "gradient_magnitude") -> Volume:
+        """Add |∇f| by central differences in world units (one-sided at the faces)."""
+        a = self.array().astype(np.float32, copy=False)
+        grads = np.gradient(a, *[float(s) for s in self.spacing])
+        mag = np.sqrt(sum(g.astype(np.float32) ** 2 for g in grads)).astype(np.float32)
+        fields = dict(self.fields)
+        fields[_check_name(name)] = mag
+        return Volume(self.data, self.spacing, self.origin, self.name, self.units,
+                      self.value_range, dict(self.provenance), fields)
+
+    def with_field(self, name: str, values) -> Volume:
+        """Add a second named grid of the same shape (for example temperature)."""
+        other = Volume.from_array(values)
+        if other.shape != self.shape:
+            raise VolumeError(f"field {name!r} has shape {other.shape}, the volume {self.shape}; "
+                              "resample it onto the same grid first")
+        fields = dict(self.fields)
+        fields[_check_name(name)] = other.array()
+        return Volume(self.data, self.spacing, self.origin, self.name, self.units,
+                      self.value_range, dict(self.provenance), fields)
+
+    def write_vdb(self, path, **kw):
+        """Write this volume (and its fields) to a .vdb file; see :func:`volplot.vdb.write_vdb`."""
+        from .vdb import write_vdb
+
+        return write_vdb(path, self, **kw)
+
+    def to_grid(self, **kw):
+        """The OpenVDB grid of the primary field; see :func:`volplot.vdb.to_grids`."""
+        from .vdb import to_grids
+
+        return to_grids(self, **kw)[0]
+
+    def __repr__(self) -> str:
+        return (f"Volume(name={self.name!r}, shape={self.shape}, spacing={self.spacing}, "
+                f"origin={self.origin}, units={self.units!r}, range={self.value_range})")
+
+
+# ---------------------------------------------------------------------- helpers
+class _Scan:
+    """Accumulates range, non-finite count and float64 precision loss over slabs."""
+
+    def __init__(self):
+        self.lo, self.hi = np.inf, -np.inf
+        self.bad = 0
+        self.first_bad: tuple | None = None
+        self.bad_box: list | None = None
+        self.max_loss = 0.0
+        self.offset = 0
+
+    def add(self, block: np.ndarray, dtype: np.dtype, target) -> None:
+        block = np.asarray(block)
+        if dtype.kind == "f":
+            finite = np.isfinite(block)
+            nbad = int(block.size - np.count_nonzero(finite))
+            if nbad:
+                self._record_bad(~finite)
+                vals = block[finite]
+            else:
+                vals = block
+            if dtype.itemsize > 4 and vals.size:
+                if np.abs(vals).max() > np.finfo(np.float32).max:
+                    raise VolumeError("float64 values exceed the float32 range (±3.4e38); "
+                                      "rescale the data and record the factor in units")
+                loss = np.abs(vals - vals.astype(np.float32).astype(np.float64))
+                self.max_loss = max(self.max_loss, float(loss.max()))
+        else:
+            vals = block
+        if vals.size:  # rounding to the grid dtype is monotonic: round the extremes
+            self.lo = min(self.lo, float(np.asarray(vals.min()).astype(target)))
+            self.hi = max(self.hi, float(np.asarray(vals.max()).astype(target)))
+        big = max(abs(self.lo), abs(self.hi)) if vals.size else 0
+        if dtype.kind in "iu" and target is np.float32 and big > FLOAT32_EXACT_INT:
+            raise VolumeError(
+                f"integer values up to {big:.0f} are not exact in float32 (limit 2**24); pass "
+                "labels=True to keep an int32 grid, or convert to float if rounding is acceptable"
+            )
+        if dtype.kind in "iu" and target is np.int32 and big >= 2**31:
+            raise VolumeError("label values do not fit in int32; renumber the classes")
+        self.offset += block.shape[0]
+
+    def _record_bad(self, mask: np.ndarray) -> None:
+        idx = np.argwhere(mask)
+        idx[:, 0] += self.offset
+        self.bad += len(idx)
+        if self.first_bad is None:
+            self.first_bad = tuple(int(v) for v in idx[0])
+        lo, hi = idx.min(0), idx.max(0)
+        if self.bad_box is None:
+            self.bad_box = [lo, hi]
+        else:
+            self.bad_box = [np.minimum(self.bad_box[0], lo), np.maximum(self.bad_box[1], hi)]
+
+    def finish(self, shape, nan, prov: dict) -> None:
+        if self.bad and nan is None:
+            lo, hi = (tuple(int(v) for v in b) for b in self.bad_box)
+            raise VolumeError(
+                f"{self.bad} of {int(np.prod(shape))} values are NaN or Inf (first at index "
+                f"{self.first_bad}, all within index box {lo}..{hi}); pass nan='background' to "
+                "replace them by the background 0, or nan=<value> to replace them by a value"
+            )
+        if self.bad:
+            prov["nan"] = {"replaced": self.bad, "with": nan}
+        if self.max_loss > 0:
+            msg = (f"float64 values rounded to float32 (max absolute change {self.max_loss:.3g}); "
+                   "the grid stores float32")
+            prov.setdefault("warnings", []).append(msg)
+            warnings.warn(msg, stacklevel=4)
+
+    def range(self, nan_value) -> tuple[float, float]:
+        lo, hi = self.lo, self.hi
+        if self.bad and nan_value is not None:
+            lo, hi = min(lo, nan_value), max(hi, nan_value)
+        if not np.isfinite(lo):
+            lo = hi = float(nan_value or 0.0)
+        return float(lo), float(hi)
+
+
+def _nan_replacement(nan) -> float | None:
+    if nan is None:
+        return None
+    if isinstance(nan, str):
+        if nan != "background":
+            raise VolumeError(f"nan={nan!r} is not an option; use None (refuse), 'background' "
+                              "or a number")
+        return 0.0
+    value = float(nan)
+    if not np.isfinite(value):
+        raise VolumeError("nan=<value> must be a finite number")
+    return value
+
+
+def _convert(arr: np.ndarray, target, nan_value: float | None) -> np.ndarray:
+    out = arr.astype(target)
+    out[~np.isfinite(arr)] = nan_value
+    return out
+
+
+def _is_lazy(a) -> bool:
+    if isinstance(a, np.memmap):
+        return True
+    return not isinstance(a, np.ndarray) and hasattr(a, "shape") and hasattr(a, "__getitem__")
+
+
+def _check_shape(a) -> tuple[int, int, int]:
+    shape = tuple(int(n) for n in getattr(a, "shape", np.shape(a)))
+    if len(shape) != 3:
+        raise VolumeError(
+            f"a volume needs a 3-D array indexed [x, y, z], got shape {shape}; "
+            + ("add an axis (a[..., None]) for a single slice" if len(shape) == 2 else
+               "pass one frame (a[t]) of a time series")
+        )
+    if min(shape) < 1:
+        raise VolumeError(f"array shape {shape} has an empty axis")
+    return shape
+
+
+def _slabs(a, shape, slab_bytes: int = SLAB_BYTES):
+    per_x = max(1, shape[1] * shape[2] * 4)
+    step = max(1, slab_bytes // per_x)
+    for i0 in range(0, shape[0], step):
+        yield i0, np.asarray(a[i0:i0 + step])
+
+
+def _triple(v, what: str, positive: bool = False) -> tuple[float, float, float]:
+    vals = np.broadcast_to(np.asarray(v, float), (3,)) if np.ndim(v) == 0 else np.asarray(v, float)
+    if vals.shape != (3,) or not np.all(np.isfinite(vals)):
+        raise VolumeError(f"{what} must be three finite numbers (x, y, z), got {v!r}")
+    if positive and np.any(vals <= 0):
+        raise VolumeError(f"{what} must be positive, got {v!r}")
+    return tuple(float(x) for x in vals)
+
+
+def _check_name(name) -> str:
+    name = str(name)
+    if not name or not name.isprintable() or len(name) > 64:
+        raise VolumeError(f"grid name {name!r} must be 1–64 printable characters")
+    return name
+
+
+__all__ = ["Volume"]

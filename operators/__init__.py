@@ -1,0 +1,102 @@
+"""Operators: read properties, call the volplot library, report errors. No logic of their own."""
+
+import bpy
+from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+
+from .. import addon as volplot
+from ..addon.errors import VolplotError
+
+_VIEWS = [(v, v, f"Look from {v}") for v in ("+x", "-x", "+y", "-y", "+z", "-z", "iso")]
+_PRESETS = [(p, p.capitalize(), f"The '{p}' render preset") for p in
+            ("check", "preview", "publication", "unbiased")]
+
+
+class VolplotSettings(bpy.types.PropertyGroup):
+    """What the panel edits: the source expression, grid size, colormap and view."""
+
+    expression: StringProperty(name="f(x, y, z)",
+                               default="x**2 + y**2 + z**2 - x**4 - y**4 - z**4")
+    extent: FloatProperty(name="Half width", default=1.0, min=1e-6,
+                          description="The expression is sampled on [-w, w]^3")
+    resolution: IntProperty(name="Voxels", default=64, min=2, max=1024)
+    cmap: StringProperty(name="Colormap", default="viridis")
+    opacity: StringProperty(name="Opacity", default="linear",
+                            description="Opacity preset name (linear, sigmoid, threshold, ...)")
+    view: EnumProperty(name="View", items=_VIEWS, default="iso")
+    preset: EnumProperty(name="Render preset", items=_PRESETS, default="preview")
+
+
+def _settings(context):
+    return context.scene.volplot
+
+
+class VOLPLOT_OT_add_expression(bpy.types.Operator):
+    """Sample f(x, y, z) on a grid and add it as a volume plot"""
+
+    bl_idname = "volplot.add_expression"
+    bl_label = "Plot Expression"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        s = _settings(context)
+        try:
+            w = s.extent
+            volplot.plot(s.expression, bounds=((-w, w),) * 3, shape=(s.resolution,) * 3,
+                         cmap=s.cmap, opacity=s.opacity, view=s.view, scene=context.scene)
+        except VolplotError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+
+class VOLPLOT_OT_frame_camera(bpy.types.Operator):
+    """Point the scene camera at the active volume from the chosen view"""
+
+    bl_idname = "volplot.frame_camera"
+    bl_label = "Frame Volume"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return context.active_object is not None and context.active_object.type == "VOLUME"
+
+    def execute(self, context):
+        try:
+            volplot.frame_object(context.active_object, view=_settings(context).view,
+                                 scene=context.scene)
+        except VolplotError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+
+class VOLPLOT_OT_apply_preset(bpy.types.Operator):
+    """Set Cycles for the chosen volplot render preset"""
+
+    bl_idname = "volplot.apply_preset"
+    bl_label = "Apply Render Preset"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        from ..addon.scene import apply_settings
+
+        try:
+            apply_settings(_settings(context).preset, context.scene)
+        except VolplotError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+
+CLASSES = (VolplotSettings, VOLPLOT_OT_add_expression, VOLPLOT_OT_frame_camera,
+           VOLPLOT_OT_apply_preset)
+
+
+def register_properties():
+    """Attach the settings to every scene."""
+    bpy.types.Scene.volplot = PointerProperty(type=VolplotSettings)
+
+
+def unregister_properties():
+    """Remove the scene settings."""
+    del bpy.types.Scene.volplot

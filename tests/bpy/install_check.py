@@ -1,0 +1,32 @@
+"""Run in a fresh process with HOME pointed at a temporary folder: install the built zip
+into bpy's user extension repository, enable it twice, disable it, and print JSON facts."""
+
+import json
+import sys
+
+import bpy  # isort: skip  (bpy must come first: it puts addon_utils on the path)
+import addon_utils  # noqa: E402
+
+zip_path = sys.argv[-1]
+facts = {}
+bpy.ops.extensions.package_install_files(filepath=zip_path, repo="user_default",
+                                         enable_on_install=True)
+pkg = "bl_ext.user_default.volplot"
+facts["enabled"] = pkg in bpy.context.preferences.addons
+module = sys.modules[pkg]
+classes = [*module.operators.CLASSES, *module.panels.CLASSES]
+facts["classes"] = [c.__name__ for c in classes]
+facts["registered"] = [c.__name__ for c in classes if c.is_registered]
+facts["operators"] = sorted(n for n in dir(bpy.ops.volplot))
+import volplot  # noqa: E402  (resolves to the installed extension's library)
+
+facts["volplot_file"] = volplot.__file__
+facts["volplot_is_addon"] = volplot is module.addon
+addon_utils.enable(pkg, default_set=True)  # enabling twice is harmless
+facts["registered_after_second_enable"] = [c.__name__ for c in classes if c.is_registered]
+facts["scene_settings"] = hasattr(bpy.context.scene, "volplot")
+addon_utils.disable(pkg, default_set=True)
+facts["registered_after_disable"] = [c.__name__ for c in classes if c.is_registered]
+facts["volplot_after_disable"] = "volplot" in sys.modules and sys.modules["volplot"] is module.addon
+facts["scene_settings_after_disable"] = hasattr(bpy.types.Scene, "volplot")
+print("FACTS " + json.dumps(facts))
