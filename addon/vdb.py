@@ -118,10 +118,10 @@ def to_grids(volume: Volume, background: float = 0.0, tolerance: float = 0.0,
         if shell:
             grid = _shell_grid(vdb, vol, background, tolerance)
         else:
-            grid = vdb.Int32Grid(int(background)) if vol.is_labels else vdb.FloatGrid(background)
+            grid = _new_grid(vdb, vol, background)
             for i0, block in vol.slabs():
-                grid.copyFromArray(block, (i0, 0, 0), tolerance)
-        grid.prune(tolerance)
+                grid.copyFromArray(block, (i0, 0, 0), _typed(vol, tolerance))
+        grid.prune(_typed(vol, tolerance))
         grid.name = name
         grid.transform = transform
         _write_metadata(grid, volume, name)
@@ -218,7 +218,7 @@ def _shell_grid(vdb, vol: Volume, background: float, tolerance: float):
     """
     lo, _ = vol.value_range
     sentinel = float(np.floor(min(lo, background) - 1.0 - abs(lo)))
-    grid = (vdb.Int32Grid(int(sentinel)) if vol.is_labels else vdb.FloatGrid(sentinel))
+    grid = _new_grid(vdb, vol, sentinel)
     nx = vol.shape[0]
     slabs = vol.slabs()
     current = next(slabs)
@@ -236,11 +236,22 @@ def _shell_grid(vdb, vol: Volume, background: float, tolerance: float):
         out = np.where(_dilate(active), ext, ext.dtype.type(sentinel))
         first = 0 if i0 == 0 else 1
         last = out.shape[0] if i1 == nx else out.shape[0] - 1
-        grid.copyFromArray(np.ascontiguousarray(out[first:last]), (i0 - 1 + first, -1, -1), 0.0)
+        grid.copyFromArray(np.ascontiguousarray(out[first:last]), (i0 - 1 + first, -1, -1),
+                           _typed(vol, 0))
         previous_plane = block[-1]
         current = nxt
-    grid.background = background
+    grid.background = _typed(vol, background)
     return grid
+
+
+def _new_grid(vdb, vol: Volume, background: float):
+    """An empty Int32Grid (labels) or FloatGrid with the given background."""
+    return vdb.Int32Grid(int(background)) if vol.is_labels else vdb.FloatGrid(float(background))
+
+
+def _typed(vol: Volume, value: float):
+    """A value in the grid's own scalar type (int for label grids)."""
+    return int(value) if vol.is_labels else float(value)
 
 
 def _dilate(mask: np.ndarray) -> np.ndarray:

@@ -284,10 +284,12 @@ class _Scan:
                 self.max_loss = max(self.max_loss, float(loss.max()))
         else:
             vals = block
+        big = 0
         if vals.size:  # rounding to the grid dtype is monotonic: round the extremes
-            self.lo = min(self.lo, float(np.asarray(vals.min()).astype(target)))
-            self.hi = max(self.hi, float(np.asarray(vals.max()).astype(target)))
-        big = max(abs(self.lo), abs(self.hi)) if vals.size else 0
+            lo, hi = vals.min(), vals.max()
+            big = max(abs(int(lo)), abs(int(hi))) if dtype.kind in "iu" else 0
+            self.lo = min(self.lo, float(np.asarray(lo).astype(target)))
+            self.hi = max(self.hi, float(np.asarray(hi).astype(target)))
         if dtype.kind in "iu" and target is np.float32 and big > FLOAT32_EXACT_INT:
             raise VolumeError(
                 f"integer values up to {big:.0f} are not exact in float32 (limit 2**24); pass "

@@ -1,0 +1,206 @@
+"""Volume ⇄ OpenVDB files: bit-identical round trips, metadata, pruning, atomic writes."""
+
+import json
+
+import numpy as np
+import pytest
+
+import volplot
+from volplot import Volume, read_vdb, read_vdb_all, write_vdb
+from volplot import vdb as vdbmod
+from volplot.errors import VDBError
+
+ODD = (17, 31, 45)
+
+
+@pytest.mark.parametrize("dtype", [np.bool_, np.uint8, np.int16, np.int32, np.float16,
+                                   np.float32, np.float64])
+def test_round_trip_is_bit_identical(tmp_path, dtype):
+    rng = np.random.default_rng(7)
+    a = (rng.standard_normal(ODD) * 50).astype(dtype)
+    with np.errstate(all="ignore"):
+        v = Volume.from_array(a, spacing=(0.7, 0.7, 1.1), origin=(-3, 2.5, 10), units="mm",
+                              name="ct")
+    write_vdb(tmp_path / "a.vdb", v)
+    b = read_vdb(tmp_path / "a.vdb")
+    assert b.data.dtype == np.float32 and b.shape == ODD
+    np.testing.assert_array_equal(b.data, v.data)
+    assert (b.spacing, b.origin, b.units, b.name) == ((0.7, 0.7, 1.1), (-3, 2.5, 10), "mm", "ct")
+    assert b.value_range == v.value_range
+    assert b.provenance["dtype"] == np.dtype(dtype).name
+
+
+def test_labels_round_trip_as_int32_grid(tmp_path):
+    a = np.random.default_rng(0).integers(0, 2**30, ODD)
+    v = Volume.from_array(a, labels=True, name="labels")
+    write_vdb(tmp_path / "l.vdb", v)
+    info = vdbmod.openvdb_module().readAllGridMetadata(str(tmp_path / "l.vdb"))
+    b = read_vdb(tmp_path / "l.vdb")
+    assert b.data.dtype == np.int32
+    np.testing.assert_array_equal(b.data, a)
+    assert info[0].valueTypeName == "int32"
+
+
+def test_transform_places_voxel_centres(tmp_path):
+    v = Volume.from_array(np.zeros((4, 5, 6)), spacing=(0.5, 2.0, 3.0), origin=(1, -1, 0))
+    grid = v.to_grid()
+    for ijk in [(0, 0, 0), (3, 4, 5), (1, 2, 3)]:
+        np.testing.assert_allclose(grid.transform.indexToWorld(ijk), v.index_to_world(ijk))
+
+
+def test_metadata_in_file(tmp_path):
+    v = Volume.from_expression("x*y*z", ((-1, 1),) * 3, (5, 6, 7), units="code units")
+    write_vdb(tmp_path / "m.vdb", v)
+    meta = vdbmod.vdb_info(tmp_path / "m.vdb")[0]
+    info = json.loads(meta["volplot"])
+    assert info["version"] == volplot.__version__
+    assert info["units"] == meta["units"] == "code units"
+    assert info["spacing"] == list(v.spacing) and info["shape"] == [5, 6, 7]
+    assert info["provenance"]["expression"] == "x*y*z"
+    assert (meta["value_min"], meta["value_max"]) == v.value_range
+
+
+def test_several_named_grids(tmp_path):
+    v = Volume.from_expression("x*x + y - z", ((-1, 1),) * 3, (8, 9, 10))
+    v = v.with_gradient_magnitude().with_field("temperature", np.ones((8, 9, 10)) * 300)
+    report = write_vdb(tmp_path / "g.vdb", v)
+    assert set(report.active_voxels) == {"density", "gradient_magnitude", "temperature"}
+    everything = read_vdb_all(tmp_path / "g.vdb")
+    assert set(everything) == {"density", "gradient_magnitude", "temperature"}
+    back = read_vdb(tmp_path / "g.vdb")
+    np.testing.assert_array_equal(back.fields["gradient_magnitude"],
+                                  v.fields["gradient_magnitude"])
+    assert read_vdb(tmp_path / "g.vdb", "temperature").data.max() == 300
+    with pytest.raises(VDBError, match="no grid 'pressure'"):
+        read_vdb(tmp_path / "g.vdb", "pressure")
+
+
+def test_pruning_keeps_every_voxel_above_tolerance(tmp_path):
+    rng = np.random.default_rng(3)
+    a = rng.random(ODD).astype(np.float32) * (rng.random(ODD) < 0.2)
+    a[a > 0] += 0.01
+    v = Volume.from_array(a)
+    tol = 0.05
+    report = write_vdb(tmp_path / "p.vdb", v, tolerance=tol)
+    back = read_vdb(tmp_path / "p.vdb").data
+    keep = np.abs(a) > tol
+    assert report.active_voxels["density"] == int(keep.sum())
+    np.testing.assert_array_equal(back[keep], a[keep])
+    assert np.all(np.abs(back[~keep]) <= tol)
+
+
+def test_sparse_volume_is_small(tmp_path):
+    a = np.zeros((256, 256, 256), np.float32)
+    r = np.linalg.norm(np.indices((128, 128, 128)) - 63.5, axis=0)
+    a[64:192, 64:192, 64:192] = np.where(r < 58, 1 + np.cos(r / 5), 0)  # ~5% occupied
+    occupied = np.count_nonzero(a) / a.size
+    report = write_vdb(tmp_path / "s.vdb", Volume.from_array(a))
+    assert 0.04 < occupied < 0.06
+    assert report.active_voxels["density"] == np.count_nonzero(a)
+    assert report.ratio < 0.1, str(report)
+
+
+def test_memmap_is_written_slab_by_slab(tmp_path, monkeypatch):
+    mm = np.lib.format.open_memmap(tmp_path / "a.npy", "w+", np.float32, ODD)
+    mm[:] = np.random.default_rng(2).random(ODD)
+    calls = []
+    original = Volume.slabs
+
+    def small_slabs(self, slab_bytes=31 * 45 * 4 * 3):
+        for i0, block in original(self, slab_bytes):
+            calls.append(i0)
+            yield i0, block
+
+    monkeypatch.setattr(Volume, "slabs", small_slabs)
+    write_vdb(tmp_path / "mm.vdb", Volume.from_array(mm))
+    assert calls == list(range(0, 17, 3))
+    np.testing.assert_array_equal(read_vdb(tmp_path / "mm.vdb").data, mm)
+
+
+def test_shell_activates_neighbours_without_changing_values(monkeypatch):
+    a = np.zeros((10, 9, 8), np.float32)
+    a[0, 0, 0], a[5, 4, 3], a[9, 8, 7] = 1, 2, 3
+    monkeypatch.setattr(Volume, "slabs", lambda self, slab_bytes=0: (
+        (i0, np.ascontiguousarray(self.data[i0:i0 + 3])) for i0 in range(0, 10, 3)))
+    grid = vdbmod.to_grids(Volume.from_array(a), shell=True)[0]
+    assert grid.activeVoxelCount() == 3 * 27 and grid.background == 0.0
+    assert grid.evalActiveVoxelBoundingBox() == ((-1, -1, -1), (10, 9, 8))
+    back = np.full((12, 11, 10), -7, np.float32)
+    grid.copyToArray(back, (-1, -1, -1))
+    np.testing.assert_array_equal(back[1:-1, 1:-1, 1:-1], a)
+    assert set(np.unique(back)) == {0, 1, 2, 3}
+
+
+def test_write_is_atomic(tmp_path, monkeypatch):
+    path = tmp_path / "keep.vdb"
+    good = Volume.from_array(np.ones((4, 4, 4)))
+    write_vdb(path, good)
+    before = path.read_bytes()
+    module = vdbmod.openvdb_module()
+
+    class InterruptedWriteError(Exception):
+        pass
+
+    class Half:
+        def __getattr__(self, name):
+            return getattr(module, name)
+
+        def write(self, filename, **kw):
+            with open(filename, "wb") as f:
+                f.write(b"half a file")
+            raise InterruptedWriteError
+
+    monkeypatch.setattr(vdbmod, "_MODULE", Half())
+    with pytest.raises(InterruptedWriteError):
+        write_vdb(path, Volume.from_array(np.zeros((4, 4, 4))))
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.vdb"]
+
+
+def test_write_refusals(tmp_path):
+    v = Volume.from_array(np.ones((2, 2, 2)))
+    with pytest.raises(VDBError, match=".vdb"):
+        write_vdb(tmp_path / "a.npy", v)
+    with pytest.raises(VDBError, match="not a folder"):
+        write_vdb(tmp_path / "missing" / "a.vdb", v)
+    write_vdb(tmp_path / "a.vdb", v)
+    with pytest.raises(VDBError, match="overwrite=True"):
+        write_vdb(tmp_path / "a.vdb", v, overwrite=False)
+    with pytest.raises(VDBError, match="tolerance"):
+        write_vdb(tmp_path / "b.vdb", v, tolerance=-1)
+
+
+@pytest.mark.parametrize("content", [b"", b"not a vdb file at all", b"\x20BDV" + b"\0" * 64])
+def test_corrupt_files_raise_clear_errors(tmp_path, content):
+    path = tmp_path / "bad.vdb"
+    path.write_bytes(content)
+    with pytest.raises(VDBError, match="bad.vdb"):
+        read_vdb(path)
+
+
+def test_truncated_file(tmp_path):
+    write_vdb(tmp_path / "t.vdb", Volume.from_array(np.random.default_rng(0).random((20,) * 3)))
+    data = (tmp_path / "t.vdb").read_bytes()
+    (tmp_path / "t.vdb").write_bytes(data[: len(data) // 2])
+    with pytest.raises(VDBError, match="t.vdb"):
+        read_vdb(tmp_path / "t.vdb")
+
+
+def test_missing_module_names_the_fix(monkeypatch):
+    import builtins
+    import importlib
+
+    monkeypatch.setattr(vdbmod, "_MODULE", None)
+    monkeypatch.setattr(vdbmod, "_bpy_bundled_site_packages", lambda: [])
+    real = importlib.import_module
+
+    def no_vdb(name, *a, **k):
+        if name in ("openvdb", "pyopenvdb"):
+            raise ImportError(name)
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(importlib, "import_module", no_vdb)
+    monkeypatch.setattr(builtins, "__import__", builtins.__import__)
+    monkeypatch.delitem(__import__("sys").modules, "bpy", raising=False)
+    with pytest.raises(VDBError, match="pip install bpy"):
+        vdbmod.openvdb_module()

@@ -1,0 +1,135 @@
+"""Volume construction: dtypes, NaN policy, geometry, provenance, lazy sources."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from volplot import Volume
+from volplot.errors import VolumeError
+
+ODD = (17, 31, 45)
+
+
+@pytest.mark.parametrize("dtype", [np.bool_, np.int8, np.uint8, np.int16, np.uint16, np.int32,
+                                   np.float16, np.float32])
+def test_exact_dtypes_keep_values(dtype):
+    rng = np.random.default_rng(1)
+    a = (rng.random(ODD) * 100).astype(dtype)
+    v = Volume.from_array(a)
+    assert v.data.dtype == np.float32
+    np.testing.assert_array_equal(v.data.astype(np.float64), a.astype(np.float64))
+    assert v.provenance["dtype"] == np.dtype(dtype).name
+    assert v.value_range == (float(a.min()), float(a.max()))
+
+
+def test_float64_rounding_is_recorded_with_a_warning():
+    a = np.full((3, 3, 3), 0.1)
+    with pytest.warns(UserWarning, match="rounded to float32"):
+        v = Volume.from_array(a)
+    assert v.provenance["warnings"] and "float32" in v.provenance["warnings"][0]
+    assert v.value_range[0] == float(np.float32(0.1))
+
+
+def test_float64_exact_values_give_no_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        v = Volume.from_array(np.arange(27.0).reshape(3, 3, 3))
+    assert "warnings" not in v.provenance
+
+
+def test_large_integers_need_labels():
+    a = np.zeros((2, 2, 2), np.int64)
+    a[0, 0, 0] = 2**24 + 1
+    with pytest.raises(VolumeError, match="labels=True"):
+        Volume.from_array(a)
+    v = Volume.from_array(a, labels=True)
+    assert v.data.dtype == np.int32 and v.is_labels and int(v.data[0, 0, 0]) == 2**24 + 1
+
+
+def test_labels_refuse_floats():
+    with pytest.raises(VolumeError, match="integer"):
+        Volume.from_array(np.zeros((2, 2, 2)), labels=True)
+
+
+def test_nan_refused_with_count_and_location():
+    a = np.zeros((4, 5, 6), np.float32)
+    a[1, 2, 3] = np.nan
+    a[2, 4, 5] = np.inf
+    with pytest.raises(VolumeError) as err:
+        Volume.from_array(a)
+    msg = str(err.value)
+    assert "2 of 120" in msg and "(1, 2, 3)" in msg and "nan='background'" in msg
+
+
+@pytest.mark.parametrize("nan, expected", [("background", 0.0), (-5.0, -5.0)])
+def test_nan_replaced_explicitly_and_recorded(nan, expected):
+    a = np.ones((3, 3, 3), np.float32)
+    a[0, 1, 2] = np.nan
+    v = Volume.from_array(a, nan=nan)
+    assert v.data[0, 1, 2] == expected and v.data[1, 1, 1] == 1.0
+    assert v.provenance["nan"] == {"replaced": 1, "with": nan}
+    assert v.value_range == (min(expected, 1.0), 1.0)
+
+
+@pytest.mark.parametrize("bad", [np.zeros((3, 3)), np.zeros((2, 3, 4, 5)), np.zeros((0, 3, 3)),
+                                 np.zeros((3, 3, 3), complex), np.array([["a"]])])
+def test_bad_arrays_are_refused(bad):
+    with pytest.raises(VolumeError):
+        Volume.from_array(bad)
+
+
+@pytest.mark.parametrize("kw", [{"spacing": (1, 0, 1)}, {"spacing": (1, 2)},
+                                {"origin": (0, np.nan, 0)}, {"name": ""}, {"nan": "zero"}])
+def test_bad_options_are_refused(kw):
+    with pytest.raises(VolumeError):
+        Volume.from_array(np.ones((2, 2, 2)), **kw)
+
+
+def test_geometry_conventions():
+    v = Volume.from_array(np.zeros((11, 21, 31)), spacing=(0.7, 0.7, 1.1), origin=(1, 2, 3))
+    np.testing.assert_allclose(v.bounds, [[1, 2, 3], [8, 16, 36]])
+    np.testing.assert_allclose(v.index_to_world((10, 20, 30)), (8, 16, 36))
+    np.testing.assert_allclose(v.world_to_index(v.index_to_world((1.5, 2, 3))), (1.5, 2, 3))
+    diag = np.linalg.norm([7, 14, 33])
+    assert v.default_unit_distance == pytest.approx(diag / (np.mean([11, 21, 31]) - 1))
+
+
+def test_from_function_samples_bounds_inclusively():
+    v = Volume.from_function(lambda x, y, z: x + 10 * y + 100 * z, ((0, 1), (0, 2), (-1, 1)),
+                             (3, 5, 9))
+    assert v.spacing == (0.5, 0.5, 0.25) and v.origin == (0.0, 0.0, -1.0)
+    assert v.data[2, 4, 8] == pytest.approx(1 + 20 + 100)
+    assert v.provenance["source"] == "function"
+
+
+def test_from_expression_matches_numpy_and_records_text():
+    text = "x**2 + y**2 + z**2 - x**4 - y**4 - z**4"
+    v = Volume.from_expression(text, ((-1, 1),) * 3, (9, 10, 11))
+    x, y, z = np.meshgrid(*[np.linspace(-1, 1, n) for n in (9, 10, 11)], indexing="ij")
+    np.testing.assert_allclose(v.data, x**2 + y**2 + z**2 - x**4 - y**4 - z**4, atol=2e-7)
+    assert v.provenance["expression"] == text
+
+
+def test_memmap_source_stays_lazy(tmp_path):
+    mm = np.lib.format.open_memmap(tmp_path / "a.npy", "w+", np.float32, ODD)
+    mm[:] = np.arange(np.prod(ODD), dtype=np.float32).reshape(ODD)
+    v = Volume.from_array(mm)
+    assert v.data is mm and v.provenance["lazy"] == "memmap"
+    blocks = list(v.slabs(slab_bytes=31 * 45 * 4 * 4))
+    assert [i0 for i0, _ in blocks] == [0, 4, 8, 12, 16]
+    np.testing.assert_array_equal(np.concatenate([b for _, b in blocks]), mm)
+    assert v.value_range == (0.0, float(np.prod(ODD) - 1))
+
+
+def test_gradient_magnitude_in_world_units():
+    v = Volume.from_function(lambda x, y, z: 3 * x + 4 * z + 0 * y, ((0, 2), (0, 1), (0, 3)),
+                             (5, 4, 7)).with_gradient_magnitude()
+    np.testing.assert_allclose(v.fields["gradient_magnitude"], 5.0, rtol=1e-5)
+
+
+def test_with_field_checks_shape():
+    v = Volume.from_array(np.zeros((2, 3, 4)))
+    assert v.with_field("temperature", np.ones((2, 3, 4))).fields["temperature"].sum() == 24
+    with pytest.raises(VolumeError, match="shape"):
+        v.with_field("temperature", np.ones((2, 3, 5)))
