@@ -392,10 +392,9 @@ def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings
     c.sample_clamp_indirect = 0.0
     c.pixel_filter_type = settings.pixel_filter
     c.filter_width = settings.filter_width
-    c.film_exposure = 0.0
-    c.max_bounces = 0
-    c.volume_bounces = 0
-    c.transparent_max_bounces = 0
+    c.film_exposure = 1.0  # a multiplier (the view exposure, in stops, is 0)
+    c.volume_bounces = 0  # emission–absorption: nothing scatters
+    c.transparent_max_bounces = 1024  # volume bounds count as transparent surfaces
     compat.set_volume_integration(c, settings.biased, settings.step_rate)
     scene.view_settings.view_transform = "Standard"
     scene.view_settings.look = "None"

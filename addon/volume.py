@@ -13,9 +13,11 @@ Example::
 
 from __future__ import annotations
 
+import os
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -211,10 +213,11 @@ class Volume:
         return np.ascontiguousarray(np.asarray(self.data[...]), dtype=target)
 
     def slabs(self, slab_bytes: int = SLAB_BYTES):
-        """Yield ``(i0, block)``: C-contiguous x-slabs in the grid's dtype, bounded in size."""
+        """Yield ``(i0, block)``: writable C-contiguous x-slabs in the grid's dtype, bounded in
+        size (OpenVDB's copyFromArray refuses read-only arrays such as memmap slices)."""
         target = np.int32 if self.is_labels else np.float32
         for i0, block in _slabs(self.data, self.shape, slab_bytes):
-            yield i0, np.ascontiguousarray(block, dtype=target)
+            yield i0, np.require(block, target, ["C", "W"])
 
     def with_gradient_magnitude(self, name: str = "gradient_magnitude") -> Volume:
         """Add |∇f| by central differences in world units (one-sided at the faces)."""
@@ -254,6 +257,54 @@ class Volume:
                 f"origin={self.origin}, units={self.units!r}, range={self.value_range})")
 
 
+def as_volume(source, bounds: Bounds | None = None, shape=None, **options) -> Volume:
+    """A Volume from whatever a scientist has: a Volume, an array, a callable f(x, y, z),
+    an expression string, or a path to a .vdb or .npy file.
+
+    >>> as_volume("x*y*z", bounds=((-1, 1),) * 3, shape=(8, 8, 8)).shape
+    (8, 8, 8)
+    """
+    if isinstance(source, Volume):
+        return source
+    if isinstance(source, (str, os.PathLike)) and _looks_like_path(source):
+        return _load_file(Path(source), **options)
+    if isinstance(source, str) or callable(source):
+        if bounds is None or shape is None:
+            raise VolumeError("an expression or function needs bounds=((x0, x1), (y0, y1), "
+                              "(z0, z1)) and shape=(nx, ny, nz) to be sampled")
+        make = Volume.from_expression if isinstance(source, str) else Volume.from_function
+        return make(source, bounds, shape, **options)
+    return Volume.from_array(source, **options)
+
+
+_FILE_SUFFIXES = (".vdb", ".npy")
+
+
+def _looks_like_path(source) -> bool:
+    text = os.fspath(source)
+    return isinstance(source, os.PathLike) or text.lower().endswith(_FILE_SUFFIXES) or (
+        os.sep in text and os.path.exists(text))
+
+
+def _load_file(path: Path, **options) -> Volume:
+    suffix = path.suffix.lower()
+    if not path.exists():
+        raise VolumeError(f"{path} does not exist")
+    if suffix == ".vdb":
+        from .vdb import read_vdb
+
+        return read_vdb(path, **options)
+    if suffix == ".npy":
+        try:
+            arr = np.load(path, mmap_mode="r", allow_pickle=False)
+        except (ValueError, OSError) as exc:
+            raise VolumeError(f"{path} is not a readable .npy file ({exc})") from None
+        return Volume.from_array(arr, provenance={"source": "file", "file": str(path)},
+                                 **options)
+    raise VolumeError(f"{path}: cannot read {suffix or 'files without a suffix'} here; "
+                      f"supported: {', '.join(_FILE_SUFFIXES)}")
+
+
 # ---------------------------------------------------------------------- helpers
 class _Scan:
     """Accumulates range, non-finite count and float64 precision loss over slabs."""
@@ -268,28 +319,28 @@ class _Scan:
 
     def add(self, block: np.ndarray, dtype: np.dtype, target) -> None:
         block = np.asarray(block)
-        if dtype.kind == "f":
+        self.offset += block.shape[0]
+        if not block.size:
+            return
+        vals = block
+        lo, hi = block.min(), block.max()  # NaN and ±Inf show up in the extremes
+        if dtype.kind == "f" and not (np.isfinite(lo) and np.isfinite(hi)):
             finite = np.isfinite(block)
-            nbad = int(block.size - np.count_nonzero(finite))
-            if nbad:
-                self._record_bad(~finite)
-                vals = block[finite]
-            else:
-                vals = block
-            if dtype.itemsize > 4 and vals.size:
-                if np.abs(vals).max() > np.finfo(np.float32).max:
-                    raise VolumeError("float64 values exceed the float32 range (±3.4e38); "
-                                      "rescale the data and record the factor in units")
-                loss = np.abs(vals - vals.astype(np.float32).astype(np.float64))
-                self.max_loss = max(self.max_loss, float(loss.max()))
-        else:
-            vals = block
-        big = 0
-        if vals.size:  # rounding to the grid dtype is monotonic: round the extremes
+            self._record_bad(~finite, self.offset - block.shape[0])
+            vals = block[finite]
+            if not vals.size:
+                return
             lo, hi = vals.min(), vals.max()
-            big = max(abs(int(lo)), abs(int(hi))) if dtype.kind in "iu" else 0
-            self.lo = min(self.lo, float(np.asarray(lo).astype(target)))
-            self.hi = max(self.hi, float(np.asarray(hi).astype(target)))
+        if dtype.kind == "f" and dtype.itemsize > 4:
+            if max(abs(lo), abs(hi)) > np.finfo(np.float32).max:
+                raise VolumeError("float64 values exceed the float32 range (±3.4e38); "
+                                  "rescale the data and record the factor in units")
+            loss = np.abs(vals - vals.astype(np.float32).astype(np.float64))
+            self.max_loss = max(self.max_loss, float(loss.max()))
+        # rounding to the grid dtype is monotonic: round the extremes
+        self.lo = min(self.lo, float(np.asarray(lo).astype(target)))
+        self.hi = max(self.hi, float(np.asarray(hi).astype(target)))
+        big = max(abs(int(lo)), abs(int(hi))) if dtype.kind in "biu" else 0
         if dtype.kind in "iu" and target is np.float32 and big > FLOAT32_EXACT_INT:
             raise VolumeError(
                 f"integer values up to {big:.0f} are not exact in float32 (limit 2**24); pass "
@@ -297,11 +348,10 @@ class _Scan:
             )
         if dtype.kind in "iu" and target is np.int32 and big >= 2**31:
             raise VolumeError("label values do not fit in int32; renumber the classes")
-        self.offset += block.shape[0]
 
-    def _record_bad(self, mask: np.ndarray) -> None:
+    def _record_bad(self, mask: np.ndarray, offset: int) -> None:
         idx = np.argwhere(mask)
-        idx[:, 0] += self.offset
+        idx[:, 0] += offset
         self.bad += len(idx)
         if self.first_bad is None:
             self.first_bad = tuple(int(v) for v in idx[0])
@@ -398,4 +448,4 @@ def _check_name(name) -> str:
     return name
 
 
-__all__ = ["Volume"]
+__all__ = ["Volume", "as_volume"]

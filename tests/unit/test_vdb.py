@@ -103,6 +103,8 @@ def test_sparse_volume_is_small(tmp_path):
 def test_memmap_is_written_slab_by_slab(tmp_path, monkeypatch):
     mm = np.lib.format.open_memmap(tmp_path / "a.npy", "w+", np.float32, ODD)
     mm[:] = np.random.default_rng(2).random(ODD)
+    mm.flush()
+    mm = np.load(tmp_path / "a.npy", mmap_mode="r")  # read-only, as users open them
     calls = []
     original = Volume.slabs
 

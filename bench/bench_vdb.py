@@ -1,0 +1,113 @@
+"""Array → .vdb throughput and memory: volplot against bare openvdb calls, same arrays.
+
+    .venv/bin/python bench/bench_vdb.py [--sizes 128 256 512] [--memmap-gib 4]
+
+Each measurement runs in a fresh process so peak RSS belongs to that case alone. Bare
+openvdb is copyFromArray + prune + write of the same float32 array; volplot is
+``Volume.from_array(a).write_vdb(path)`` (checks, metadata, atomic write). The chunked case
+writes a float32 .npy memmap larger than the slab size.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def paper_function(n: int) -> np.ndarray:
+    """The reference paper's f on [−1, 1]³, zero below the 180/255 threshold (sparse)."""
+    import volplot
+
+    v = volplot.Volume.from_expression("x**2 + y**2 + z**2 - x**4 - y**4 - z**4",
+                                       ((-1, 1),) * 3, (n, n, n))
+    a = v.data
+    a[a < 0.75 * 180 / 255] = 0
+    return a
+
+
+def case(kind: str, n: int, folder: str) -> dict:
+    """Run one case in this process and return seconds and peak RSS."""
+    import volplot
+    from volplot.vdb import openvdb_module
+
+    vdb = openvdb_module()
+    path = Path(folder) / f"{kind}-{n}.vdb"
+    if kind == "memmap":
+        a = np.load(Path(folder) / f"mm-{n}.npy", mmap_mode="r")
+    else:
+        a = paper_function(n)
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    t0 = time.perf_counter()
+    if kind == "bare":
+        g = vdb.FloatGrid()
+        g.copyFromArray(a)
+        g.prune()
+        g.name = "density"
+        vdb.write(str(path), grids=[g])
+    else:
+        volplot.Volume.from_array(a).write_vdb(path)
+    seconds = time.perf_counter() - t0
+    rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return {"kind": kind, "n": n, "seconds": seconds, "array_mib": a.nbytes / 2**20,
+            "peak_rss_mib": rss1 / 1024, "rss_growth_mib": (rss1 - rss0) / 1024,
+            "file_mib": path.stat().st_size / 2**20}
+
+
+def run(kind: str, n: int, folder: str) -> dict:
+    out = subprocess.run([sys.executable, __file__, "--case", kind, str(n), folder],
+                         check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--sizes", type=int, nargs="+", default=[128, 256, 512])
+    p.add_argument("--repeat", type=int, default=2)
+    p.add_argument("--memmap-n", type=int, default=1024,
+                   help="edge of the float32 memmap case (1024 → 4 GiB)")
+    p.add_argument("--case", nargs=3, help=argparse.SUPPRESS)
+    args = p.parse_args()
+    if args.case:
+        kind, n, folder = args.case
+        print(json.dumps(case(kind, int(n), folder)))
+        return
+    with tempfile.TemporaryDirectory(dir=".") as folder:
+        print(f"{'n':>5} {'bare s':>8} {'volplot s':>10} {'overhead':>9} {'array MiB':>10} "
+              f"{'bare RSS+':>10} {'volplot RSS+':>13} {'RSS+/array':>11}")
+        for n in args.sizes:
+            rows = {"bare": [], "volplot": []}
+            for _ in range(args.repeat):  # alternate to share machine noise
+                for kind in rows:
+                    rows[kind].append(run(kind, n, folder))
+            b = min(r["seconds"] for r in rows["bare"])
+            v = min(r["seconds"] for r in rows["volplot"])
+            vr = max(r["rss_growth_mib"] for r in rows["volplot"])
+            br = max(r["rss_growth_mib"] for r in rows["bare"])
+            arr = rows["volplot"][0]["array_mib"]
+            print(f"{n:>5} {b:8.3f} {v:10.3f} {100 * (v / b - 1):8.1f}% {arr:10.1f} "
+                  f"{br:10.1f} {vr:13.1f} {vr / arr:11.2f}")
+        n = args.memmap_n
+        mm = np.lib.format.open_memmap(Path(folder) / f"mm-{n}.npy", "w+", np.float32,
+                                       (n, n, n))
+        for i0 in range(0, n, 64):  # a sparse shell pattern, written slab by slab
+            x = np.linspace(-1, 1, n, dtype=np.float32)
+            r = np.sqrt(x[i0:i0 + 64, None, None] ** 2 + x[None, :, None] ** 2
+                        + x[None, None, :] ** 2)
+            mm[i0:i0 + 64] = np.where(np.abs(r - 0.7) < 0.05, 1 - r, 0)
+        mm.flush()
+        del mm
+        r = run("memmap", n, folder)
+        print(f"memmap {n}³ float32 ({r['array_mib'] / 1024:.2f} GiB): {r['seconds']:.1f} s, "
+              f"peak RSS {r['peak_rss_mib']:.0f} MiB, file {r['file_mib']:.0f} MiB")
+
+
+if __name__ == "__main__":
+    main()
