@@ -45,8 +45,11 @@ class RenderSettings:
 PIXEL_CENTRE_WIDTH = 0.01
 
 PRESETS = {
+    # Cycles jitters each ray's first step: on sharp edges the per-pixel error falls as
+    # step² (step rate 1 → 0.25: std 8e-4 → 5e-5 on a one-voxel fall-off), so check marches
+    # a quarter voxel per step.
     "check": RenderSettings("check", samples=1, pixel_filter="GAUSSIAN",
-                            filter_width=PIXEL_CENTRE_WIDTH),
+                            filter_width=PIXEL_CENTRE_WIDTH, step_rate=0.25),
     "preview": RenderSettings("preview", samples=4, pixel_filter="GAUSSIAN", filter_width=1.5,
                               step_rate=2.0, resolution=(256, 256), file_format="PNG",
                               color_depth="8"),
