@@ -60,59 +60,112 @@ def grid_file(volume: Volume, folder: Path | None = None) -> Path:
 
 
 # ------------------------------------------------------------------ node trees
+def _math(name, op, label, loc, frame, **inputs):
+    """A Math node description."""
+    return dict(name=name, type="ShaderNodeMath", label=label, loc=loc, frame=frame,
+                props={"operation": op}, inputs=inputs)
+
+
+def _scale_nodes(tf) -> tuple[list, list, tuple]:
+    """Nodes applying the TF's scale to the grid value: (nodes, links, output socket)."""
+    if tf.scale == "log":  # values ≤ 0 fall below the range, as in TransferFunction
+        return [_math("scale.floor", "MAXIMUM", "s ≥ 1e-30", (-1100, 200), "classify",
+                      **{"1": 1e-30}),
+                _math("scale.log", "LOGARITHM", "log10 s", (-1000, 200), "classify",
+                      **{"1": 10.0})], [
+            ("attribute", "Fac", "scale.floor", 0), ("scale.floor", 0, "scale.log", 0)], (
+            "scale.log", 0)
+    if tf.scale == "symlog":
+        c = float(tf.linthresh)
+        nodes = [
+            _math("scale.abs", "ABSOLUTE", "|s|", (-1100, 300), "classify"),
+            _math("scale.symlog", "DIVIDE", f"|s| / {c:g} (linthresh)", (-1000, 300),
+                  "classify", **{"1": c}),
+            _math("scale.plus1", "ADD", "1 + |s|/c", (-900, 300), "classify", **{"1": 1.0}),
+            _math("scale.log", "LOGARITHM", "log10", (-800, 300), "classify", **{"1": 10.0}),
+            _math("scale.sign", "SIGN", "sign s", (-900, 400), "classify"),
+            _math("scale.out", "MULTIPLY", "symlog s", (-700, 300), "classify"),
+        ]
+        links = [("attribute", "Fac", "scale.abs", 0), ("scale.abs", 0, "scale.symlog", 0),
+                 ("scale.symlog", 0, "scale.plus1", 0), ("scale.plus1", 0, "scale.log", 0),
+                 ("attribute", "Fac", "scale.sign", 0), ("scale.log", 0, "scale.out", 0),
+                 ("scale.sign", 0, "scale.out", 1)]
+        return nodes, links, ("scale.out", 0)
+    return [], [], ("attribute", "Fac")
+
+
 def _nodes_spec(tf, grid: str, unit_distance: float, clip_planes, clip_box) -> tuple[list, list]:
     """The material as data: (nodes, links). Each node: name, type, label, location, frame,
     inputs {socket: value}, props {attr: value}."""
-    nodes = [
+    f0, f1 = (float(v) for v in tf._forward(np.array([tf.vmin, tf.vmax], float)))
+    nodes, links, value = _scale_nodes(tf)
+    nodes += [
         dict(name="attribute", type="ShaderNodeAttribute", label=f"Grid '{grid}'",
-             loc=(-1200, 0), frame="sample", props={"attribute_type": "GEOMETRY",
+             loc=(-1300, 0), frame="sample", props={"attribute_type": "GEOMETRY",
                                                     "attribute_name": grid}),
-        dict(name="normalize", type="ShaderNodeMapRange", label="Data range → 0..1",
-             loc=(-1000, 0), frame="classify",
-             inputs={1: float(tf.vmin), 2: float(tf.vmax), 3: 0.0, 4: 1.0},
+        dict(name="normalize", type="ShaderNodeMapRange",
+             label=f"Data range {tf.vmin:g}…{tf.vmax:g} → 0…1", loc=(-600, 0),
+             frame="classify", inputs={1: f0, 2: f1, 3: 0.0, 4: 1.0},
              props={"clamp": True, "interpolation_type": "LINEAR", "data_type": "FLOAT"}),
         dict(name="color_ramp", type="ShaderNodeValToRGB", label="Colour c(t)",
-             loc=(-800, 150), frame="classify"),
+             loc=(-400, 150), frame="classify"),
         dict(name="opacity_ramp", type="ShaderNodeValToRGB", label="Opacity α(t)",
-             loc=(-800, -150), frame="classify"),
-        dict(name="alpha_max", type="ShaderNodeMath", label="α ≤ 1 − 1e-6", loc=(-500, -150),
-             frame="extinction", props={"operation": "MINIMUM"}, inputs={1: ALPHA_MAX}),
-        dict(name="transmit", type="ShaderNodeMath", label="1 − α", loc=(-320, -150),
-             frame="extinction", props={"operation": "SUBTRACT"}, inputs={0: 1.0}),
-        dict(name="log", type="ShaderNodeMath", label="ln(1 − α)", loc=(-140, -150),
-             frame="extinction", props={"operation": "LOGARITHM"}, inputs={1: math.e}),
-        dict(name="sigma", type="ShaderNodeMath", label="σ = −ln(1 − α) / unit distance",
-             loc=(40, -150), frame="extinction", props={"operation": "MULTIPLY"},
-             inputs={1: -1.0 / unit_distance}),
+             loc=(-400, -150), frame="classify"),
+        _math("alpha_max", "MINIMUM", "α ≤ 1 − 1e-6", (-100, -150), "extinction",
+              **{"1": ALPHA_MAX}),
+        _math("transmit", "SUBTRACT", "1 − α", (80, -150), "extinction", **{"0": 1.0}),
+        _math("log", "LOGARITHM", "ln(1 − α)", (260, -150), "extinction", **{"1": math.e}),
+        _math("sigma", "MULTIPLY", "σ = −ln(1 − α) / unit distance", (440, -150),
+              "extinction", **{"1": -1.0 / unit_distance}),
         dict(name="absorption", type="ShaderNodeVolumeAbsorption", label="Absorption σ",
-             loc=(500, -150), frame="medium", inputs={"Color": (0.0, 0.0, 0.0, 1.0)}),
+             loc=(900, -150), frame="medium", inputs={"Color": (0.0, 0.0, 0.0, 1.0)}),
         dict(name="emission", type="ShaderNodeEmission", label="Emission c·σ",
-             loc=(500, 100), frame="medium"),
+             loc=(900, 100), frame="medium"),
         dict(name="add", type="ShaderNodeAddShader", label="Emission + absorption",
-             loc=(700, 0), frame="medium"),
-        dict(name="output", type="ShaderNodeOutputMaterial", label="Output", loc=(900, 0)),
+             loc=(1100, 0), frame="medium"),
+        dict(name="output", type="ShaderNodeOutputMaterial", label="Output", loc=(1300, 0)),
     ]
-    links = [
-        ("attribute", "Fac", "normalize", 0),
+    links += [
+        (*value, "normalize", 0),
         ("normalize", 0, "color_ramp", 0),
         ("normalize", 0, "opacity_ramp", 0),
-        ("opacity_ramp", "Alpha", "alpha_max", 0),
-        ("alpha_max", 0, "transmit", 1),
-        ("transmit", 0, "log", 0),
-        ("log", 0, "sigma", 0),
         ("color_ramp", "Color", "emission", "Color"),
         ("absorption", 0, "add", 0),
         ("emission", 0, "add", 1),
         ("add", 0, "output", "Volume"),
+        ("alpha_max", 0, "transmit", 1),
+        ("transmit", 0, "log", 0),
+        ("log", 0, "sigma", 0),
     ]
+    alpha = ("opacity_ramp", "Alpha")
+    if tf.outside == "transparent":
+        nodes += [
+            dict(name="unclamped", type="ShaderNodeMapRange", label="t unclamped",
+                 loc=(-600, -300), frame="classify", inputs={1: f0, 2: f1, 3: 0.0, 4: 1.0},
+                 props={"clamp": False, "interpolation_type": "LINEAR", "data_type": "FLOAT"}),
+            _math("outside.below", "LESS_THAN", "t < 0", (-400, -350), "classify",
+                  **{"1": 0.0}),
+            _math("outside.above", "GREATER_THAN", "t > 1", (-400, -450), "classify",
+                  **{"1": 1.0}),
+            _math("outside", "MAXIMUM", "outside the range", (-250, -400), "classify"),
+            _math("outside.keep", "SUBTRACT", "inside", (-100, -400), "classify",
+                  **{"0": 1.0}),
+            _math("outside.alpha", "MULTIPLY", "α, 0 outside the range", (-100, -250),
+                  "classify"),
+        ]
+        links += [(*value, "unclamped", 0), ("unclamped", 0, "outside.below", 0),
+                  ("unclamped", 0, "outside.above", 0), ("outside.below", 0, "outside", 0),
+                  ("outside.above", 0, "outside", 1), ("outside", 0, "outside.keep", 1),
+                  (*alpha, "outside.alpha", 0), ("outside.keep", 0, "outside.alpha", 1)]
+        alpha = ("outside.alpha", 0)
+    links.append((*alpha, "alpha_max", 0))
     sigma_out = ("sigma", 0)
     clips = _clip_nodes(clip_planes, clip_box)
     if clips:
         mask_nodes, mask_links, mask_out = clips
         nodes += mask_nodes
         links += mask_links
-        nodes.append(dict(name="clipped", type="ShaderNodeMath", label="σ × inside",
-                          loc=(260, -150), frame="clip", props={"operation": "MULTIPLY"}))
+        nodes.append(_math("clipped", "MULTIPLY", "σ × inside", (660, -150), "clip"))
         links += [(*sigma_out, "clipped", 0), (*mask_out, "clipped", 1)]
         sigma_out = ("clipped", 0)
     links += [(*sigma_out, "absorption", "Density"), (*sigma_out, "emission", "Strength")]
@@ -190,7 +243,8 @@ def build_tree(tree, nodes: list, links: list) -> None:
         for attr, value in spec.get("props", {}).items():
             setattr(node, attr, value)
         for socket, value in spec.get("inputs", {}).items():
-            node.inputs[socket].default_value = value
+            key = int(socket) if isinstance(socket, str) and socket.isdigit() else socket
+            node.inputs[key].default_value = value
         if spec.get("frame") in frames:
             node.parent = frames[spec["frame"]]
         made[spec["name"]] = node
@@ -226,9 +280,6 @@ def build_material(tf, grid: str, unit_distance: float, material=None, clip_plan
 
     if unit_distance <= 0 or not np.isfinite(unit_distance):
         raise SceneError(f"unit distance must be positive, got {unit_distance}")
-    if getattr(tf, "scale", "linear") != "linear":
-        raise SceneError(f"the material implements linear transfer functions; {tf.scale!r} "
-                         "scale is applied by building the TF on transformed data")
     mat = material or compat.new_material(f"volplot {grid}")
     compat.material_volume_settings(mat)
     nodes, links = _nodes_spec(tf, grid, unit_distance, clip_planes, clip_box)
@@ -240,7 +291,7 @@ def build_material(tf, grid: str, unit_distance: float, material=None, clip_plan
     _fill_ramp(t["volplot.opacity_ramp"], spec.opacity_positions, spec.opacity_values,
                spec.interpolation)
     mat[PROP_KEY] = json.dumps({"version": __version__, "grid": grid,
-                                "color_error": float(spec.color_error),
+                                "color_error": [float(e) for e in spec.color_error],
                                 "opacity_error": float(spec.opacity_error)})
     return mat
 
@@ -248,10 +299,9 @@ def build_material(tf, grid: str, unit_distance: float, material=None, clip_plan
 def read_material(material):
     """Read a (possibly user-edited) volplot material back into a TransferFunction.
 
-    Returns ``(tf, unit_distance, grid_name)``; the values come from the nodes themselves.
+    Returns ``(tf, unit_distance, grid_name)``; every value comes from the nodes themselves.
     """
-    from .ramp_fit import RampSpec
-    from .transfer import TransferFunction
+    from .transfer import RampSpec, TransferFunction
 
     t = material.node_tree.nodes if material.node_tree else {}
     needed = ["volplot.attribute", "volplot.normalize", "volplot.color_ramp",
@@ -260,15 +310,24 @@ def read_material(material):
     if missing:
         raise SceneError(f"material {material.name!r} is not a volplot material (missing nodes "
                          f"{missing}); rebuild it with volplot.add_to_scene")
+    fields = {"scale": "linear"}
+    if "volplot.scale.symlog" in t:
+        fields = {"scale": "symlog", "linthresh": t["volplot.scale.symlog"].inputs[1].default_value}
+    elif "volplot.scale.log" in t:
+        fields = {"scale": "log"}
     norm = t["volplot.normalize"]
-    vmin, vmax = norm.inputs[1].default_value, norm.inputs[2].default_value
+    f0, f1 = norm.inputs[1].default_value, norm.inputs[2].default_value
+    probe = TransferFunction([1, 10], [[0, 0, 0]] * 2, [1, 10], [0, 0], 1, 10, **fields)
+    vmin, vmax = (float(v) for v in probe._inverse(np.array([f0, f1], float)))
     cpos, colors, interp = _read_ramp(t["volplot.color_ramp"], 3)
     opos, alphas, _ = _read_ramp(t["volplot.opacity_ramp"], 1)
     spec = RampSpec(color_positions=cpos, colors_linear=colors, opacity_positions=opos,
-                    opacity_values=alphas, color_error=0.0, opacity_error=0.0,
+                    opacity_values=alphas, color_error=np.zeros(3), opacity_error=0.0,
                     interpolation=interp)
     unit_distance = -1.0 / t["volplot.sigma"].inputs[1].default_value
-    tf = TransferFunction.from_ramps(spec, vmin=vmin, vmax=vmax, unit_distance=unit_distance)
+    outside = "transparent" if "volplot.outside" in t else "clamp"
+    tf = TransferFunction.from_ramps(spec, vmin=vmin, vmax=vmax, unit_distance=unit_distance,
+                                     outside=outside, **fields)
     return tf, unit_distance, t["volplot.attribute"].attribute_name
 
 

@@ -1,0 +1,77 @@
+"""The ``volplot`` command line: ``volplot demo``, ``volplot info FILE``.
+
+Errors volplot raises on purpose are printed as one line and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import VolplotError
+
+PAPER_FUNCTION = "x**2 + y**2 + z**2 - x**4 - y**4 - z**4"
+
+
+def demo(args) -> Path:
+    """Render the reference paper's implicit function with its transfer function: values
+    below 180/255 of the maximum transparent, colour and opacity rising above."""
+    from .plot import plot
+    from .transfer import TransferFunction
+    from .volume import Volume
+
+    volume = Volume.from_expression(PAPER_FUNCTION, ((-1, 1),) * 3, (args.voxels,) * 3)
+    top = volume.value_range[1]
+    tf = TransferFunction.from_colormap(args.cmap, vmin=top * 180 / 255, vmax=top,
+                                        opacity=("linear", {"high": 0.8}), outside="transparent",
+                                        unit_distance=args.unit_distance)
+    p = plot(volume, cmap=tf, view="iso", projection="PERSP",
+             resolution=(args.size, args.size), empty=True)
+    out = Path(args.out)
+    result = p.render("publication", path=out, samples=args.samples,
+                      background=tuple(args.background))
+    print(f"volplot demo: wrote {out.resolve()} ({args.size}×{args.size}, {args.voxels}³ voxels, "
+          f"{result.settings.samples} samples, {result.seconds:.1f} s Cycles)")
+    return out
+
+
+def info(args) -> None:
+    """Print what a .vdb file holds without loading voxel data."""
+    from .vdb import vdb_info
+
+    for grid in vdb_info(args.path):
+        print(f"{grid.get('name')}: " + ", ".join(
+            f"{k}={v}" for k, v in sorted(grid.items()) if k not in ("name", "volplot")))
+
+
+def parser() -> argparse.ArgumentParser:
+    """The argument parser (one sub-command per job)."""
+    top = argparse.ArgumentParser(prog="volplot", description=__doc__.splitlines()[0])
+    sub = top.add_subparsers(dest="command", required=True)
+    d = sub.add_parser("demo", help="render the demo figure from built-in data")
+    d.add_argument("--out", default="out/demo.png", help="PNG to write (default out/demo.png)")
+    d.add_argument("--size", type=int, default=512, help="image width and height in pixels")
+    d.add_argument("--voxels", type=int, default=96, help="grid points per axis")
+    d.add_argument("--samples", type=int, default=16, help="Cycles samples per pixel")
+    d.add_argument("--cmap", default="viridis")
+    d.add_argument("--unit-distance", type=float, default=0.2,
+                   help="opacity unit distance in world units (the box is 2 wide)")
+    d.add_argument("--background", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                   metavar=("R", "G", "B"), help="linear RGB background")
+    d.set_defaults(run=demo)
+    i = sub.add_parser("info", help="print the grids and metadata of a .vdb file")
+    i.add_argument("path")
+    i.set_defaults(run=info)
+    return top
+
+
+def main(argv=None) -> int:
+    """Entry point; returns the exit status."""
+    args = parser().parse_args(argv)
+    try:
+        args.run(args)
+    except VolplotError as exc:
+        print(f"volplot: {exc}", file=sys.stderr)
+        return 2
+    return 0

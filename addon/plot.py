@@ -1,0 +1,127 @@
+"""``volplot.plot``: one call from data to a framed, renderable Cycles volume plot.
+
+>>> p = plot("x**2 + y**2 + z**2 - x**4 - y**4 - z**4", cmap="viridis")  # doctest: +SKIP
+>>> p.render("publication", path="figure.png")  # doctest: +SKIP
+>>> print(p.check())  # Cycles against the reference caster  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+import bpy
+import numpy as np
+
+from .camera import Camera
+from .errors import SceneError, VolplotError
+from .render import RenderResult, render
+from .scene import PROP_KEY, add_to_scene, new_scene, read_camera, read_material, set_camera
+from .transfer import TransferFunction
+from .volume import Volume, as_volume
+
+
+@dataclass
+class Plot:
+    """A volume in a scene: the values, transfer function and camera it was built from."""
+
+    volume: Volume
+    tf: TransferFunction
+    camera: Camera
+    object: object
+    unit_distance: float
+    clip_planes: tuple = ()
+    clip_box: tuple | None = None
+
+    @property
+    def scene(self):
+        """The scene holding the plot."""
+        return self.object.users_scene[0]
+
+    def render(self, preset: str = "publication", path=None, resolution=None, samples=None,
+               **changes) -> RenderResult:
+        """Render with Cycles; ``path`` (PNG, EXR or TIFF) is written atomically."""
+        paths = [path] if path else []
+        return render(preset, scene=self.scene, resolution=resolution, samples=samples,
+                      paths=paths, **changes)
+
+    def reference(self, **options) -> np.ndarray:
+        """The numpy reference caster's image of the same scene (read back from Blender)."""
+        from .raycast import raycast
+
+        tf, ud, _ = read_material(self.object.data.materials[0])
+        tf.unit_distance = ud
+        camera = read_camera(self.scene)
+        return raycast(self.volume, tf, camera, clip_planes=self.clip_planes,
+                       clip_box=self.clip_box, **options)
+
+    def check(self, resolution=None, **options):
+        """Render the ``check`` preset and the reference caster; return their comparison."""
+        from .compare import compare
+
+        cycles = self.render("check", resolution=resolution).rgba
+        return compare(cycles, self.reference(**options))
+
+
+def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "viridis",
+         opacity="linear", clim=None, unit_distance=None, view: str = "iso",
+         projection: str = "PERSP", resolution=(512, 512), margin: float = 0.05,
+         clip_planes=(), clip_box=None, name: str | None = None, scene=None,
+         empty: bool = False, **volume_options) -> Plot:
+    """Plot an array, expression, callable, Volume or file in the current Blender scene.
+
+    ``cmap``, ``opacity`` and ``clim`` (value range, default robust percentiles) build the
+    transfer function; ``bounds``/``shape`` sample expressions and callables. ``empty=True``
+    starts from an empty scene. A failed call leaves the scene as it was.
+    """
+    if empty:
+        new_scene()
+    scene = scene or bpy.context.scene
+    volume = as_volume(source, bounds=bounds, shape=shape, **volume_options)
+    tf = _transfer_function(volume, cmap, opacity, clim, unit_distance)
+    ud = float(unit_distance or tf.unit_distance or volume.default_unit_distance)
+    camera = Camera.frame(_render_bounds(volume), view=view, projection=projection,
+                          margin=margin, resolution=tuple(resolution))
+    before = set(bpy.data.objects)
+    try:
+        obj = add_to_scene(volume, tf, name=name, scene=scene, unit_distance=ud,
+                           clip_planes=clip_planes, clip_box=clip_box)
+        set_camera(camera, scene)
+    except VolplotError:
+        for obj in set(bpy.data.objects) - before:
+            bpy.data.objects.remove(obj)
+        raise
+    return Plot(volume, tf, camera, obj, ud, tuple(clip_planes), clip_box)
+
+
+def frame_object(obj, view: str = "iso", projection: str = "PERSP", scene=None,
+                 margin: float = 0.05) -> Camera:
+    """Point the scene camera at a volplot volume object from a named view."""
+    scene = scene or bpy.context.scene
+    info = obj.get(PROP_KEY)
+    if obj.type != "VOLUME" or info is None:
+        raise SceneError(f"{obj.name!r} is not a volplot volume; add one with volplot.plot")
+    from .vdb import read_vdb
+
+    volume = read_vdb(json.loads(info)["file"])
+    r = scene.render
+    camera = Camera.frame(_render_bounds(volume), view=view, projection=projection,
+                          margin=margin, resolution=(r.resolution_x, r.resolution_y))
+    set_camera(camera, scene)
+    return camera
+
+
+def _transfer_function(volume: Volume, cmap, opacity, clim, unit_distance) -> TransferFunction:
+    if isinstance(cmap, TransferFunction):
+        return cmap
+    vmin, vmax = clim if clim is not None else (None, None)
+    return TransferFunction.from_colormap(cmap, vmin=vmin, vmax=vmax, opacity=opacity,
+                                          data=volume.array(), unit_distance=unit_distance)
+
+
+def _render_bounds(volume: Volume) -> np.ndarray:
+    """Where the field is non-zero: voxel centres dilated by one voxel (trilinear support)."""
+    b = volume.bounds.copy()
+    b[0] -= volume.spacing
+    b[1] += volume.spacing
+    return b

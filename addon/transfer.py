@@ -1,0 +1,723 @@
+"""TransferFunction: data value → colour and opacity, the same for the material and the caster.
+
+Optical model (design.md): α(s) is the opacity of a slab one *unit distance* thick, so the
+extinction is σ(s) = −ln(1 − α(s)) / unit_distance and the emission is c(s)·σ(s).
+
+Evaluation, exactly what Blender's Color Ramp (interpolation LINEAR, blending linear RGB)
+does with the input t:
+
+* t = (scale(s) − scale(vmin)) / (scale(vmax) − scale(vmin)), with scale the identity,
+  log10, or the symmetric log sign(s)·log10(1 + |s|/linthresh).
+* Colour: piecewise-linear in t between the stops, in *linear* RGB (the sRGB stops are
+  decoded once). Opacity: piecewise-linear in t. ``interpolation='constant'`` holds each
+  stop until the next one instead (Blender's CONSTANT; used for label maps).
+* Outside the stops the end values hold; ``outside='transparent'`` makes values outside
+  [vmin, vmax] fully transparent. NaN is transparent (colour 0, opacity 0). On a log
+  scale values ≤ 0 map to t = −inf: below the range.
+
+>>> import numpy as np
+>>> tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1, opacity="linear")
+>>> rgb, alpha = tf.evaluate(np.array([0.0, 0.5, 1.0]))
+>>> alpha.tolist()
+[0.0, 0.5, 1.0]
+"""
+
+import dataclasses
+import hashlib
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from . import opacity as _opacity
+from .colormaps import categorical_palette, get_colormap
+from .colorspace import linear_to_srgb, srgb_to_linear
+from .errors import TransferFunctionError
+from .ramp_fit import MAX_STOPS, fit_ramp, interpolate
+
+SCHEMA = "volplot.transfer_function"
+SCHEMA_VERSION = 1
+SCALES = ("linear", "log", "symlog")
+OUTSIDE = ("clamp", "transparent")
+INTERPOLATIONS = ("linear", "constant")
+ALPHA_MAX = 1.0 - 1e-6  # α is clipped here before −ln(1 − α): σ stays finite (≈ 13.8 / unit)
+
+
+def default_unit_distance(shape, spacing=1.0):
+    """VTK/PyVista's default opacity unit distance: diagonal / (mean dimension − 1).
+
+    The diagonal runs between the first and last voxel centres (world units).
+
+    >>> round(default_unit_distance((65, 65, 65), 1.0), 4)  # √3 · 64 / 64
+    1.7321
+    """
+    n = np.asarray(shape, dtype=np.float64)
+    diagonal = float(np.linalg.norm((n - 1) * np.broadcast_to(spacing, n.shape)))
+    if n.mean() <= 1 or diagonal <= 0:
+        raise TransferFunctionError(f"no default unit distance for a volume of shape {shape}")
+    return diagonal / (n.mean() - 1)
+
+
+def _percent(spec):
+    """'60%' or 'p60' → 60.0; anything else → None."""
+    if isinstance(spec, str):
+        text = spec.strip().lower()
+        try:
+            if text.endswith("%"):
+                return float(text[:-1])
+            if text.startswith("p"):
+                return float(text[1:])
+        except ValueError:
+            pass
+        raise TransferFunctionError(f"{spec!r} is not a percentile; write e.g. '60%' or 'p60'")
+    return None
+
+
+def _finite(data, positive=False):
+    a = np.asarray(data).ravel()
+    a = a[np.isfinite(a)]
+    a = a[a > 0] if positive else a
+    if a.size == 0:
+        what = "positive finite" if positive else "finite"
+        raise TransferFunctionError(f"the data has no {what} values to take a range from")
+    return a
+
+
+def data_range(data, percentile=(1, 99), positive=False):
+    """Robust (vmin, vmax): the given percentiles of the finite values (NaN ignored).
+
+    Falls back to the finite min/max when the percentiles coincide; ``positive`` keeps only
+    values > 0 (for a log scale). Constant data raises TransferFunctionError.
+
+    >>> import numpy as np
+    >>> data_range(np.r_[np.arange(101.0), 1e6])
+    (1.01, 99.99)
+    """
+    a = _finite(data, positive)
+    lo, hi = (float(v) for v in np.percentile(a, percentile))
+    if not hi > lo:
+        lo, hi = float(a.min()), float(a.max())
+    if not hi > lo:
+        raise TransferFunctionError(f"the data is constant ({lo}); give vmin and vmax")
+    return lo, hi
+
+
+_HIST_CACHE = {}
+_HIST_CACHE_SIZE = 16
+
+
+def histogram(data, bins=256, vmin=None, vmax=None, log=False):
+    """Counts and edges of the finite values between vmin and vmax (default: the data range).
+
+    ``log=True`` spaces the bins logarithmically (values ≤ 0 are left out). Results are
+    memoised by a blake2b hash of the array's bytes and the arguments, and returned as
+    read-only arrays shared between cache hits.
+
+    >>> import numpy as np
+    >>> counts, edges = histogram(np.arange(10.0), bins=5)
+    >>> counts.tolist()
+    [2, 2, 2, 2, 2]
+    """
+    a = np.ascontiguousarray(data)
+    digest = hashlib.blake2b(a.view(np.uint8).ravel(), digest_size=16)
+    digest.update(repr((a.dtype.str, a.shape)).encode())
+    key = (digest.hexdigest(), int(bins), vmin, vmax, bool(log))
+    if key in _HIST_CACHE:
+        return _HIST_CACHE[key]
+    finite = _finite(a, positive=log)
+    lo = float(finite.min()) if vmin is None else float(vmin)
+    hi = float(finite.max()) if vmax is None else float(vmax)
+    if not hi > lo or (log and lo <= 0):
+        raise TransferFunctionError(f"histogram needs 0 < vmin < vmax on log bins, vmin < vmax "
+                                    f"otherwise; got {lo}, {hi}")
+    edges = np.geomspace(lo, hi, bins + 1) if log else np.linspace(lo, hi, bins + 1)
+    counts, _ = np.histogram(finite, edges)
+    counts.flags.writeable = edges.flags.writeable = False
+    if len(_HIST_CACHE) >= _HIST_CACHE_SIZE:
+        _HIST_CACHE.pop(next(iter(_HIST_CACHE)))
+    _HIST_CACHE[key] = result = (counts, edges)
+    return result
+
+
+@dataclasses.dataclass(frozen=True)
+class RampSpec:
+    """What a Blender Color Ramp pair holds: stops on t ∈ [0, 1] and the fit's errors.
+
+    ``colors_linear`` (S, 3) go straight into ``element.color``; ``color_error`` is the
+    largest per-channel deviation from the TransferFunction in sRGB, ``color_error_linear``
+    the same in linear RGB, ``opacity_error`` in opacity; ``interpolation`` is the ramp's
+    ('LINEAR' or 'CONSTANT').
+    """
+
+    color_positions: np.ndarray
+    colors_linear: np.ndarray
+    opacity_positions: np.ndarray
+    opacity_values: np.ndarray
+    color_error: np.ndarray
+    opacity_error: float
+    interpolation: str = "LINEAR"
+    color_error_linear: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+
+
+def _array(value, name, ndim):
+    try:
+        a = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TransferFunctionError(f"{name} must be numbers, got {value!r}") from None
+    if a.ndim != ndim or not np.all(np.isfinite(a)):
+        raise TransferFunctionError(f"{name} must be a finite {ndim}-d array, got shape {a.shape}")
+    a.flags.writeable = False
+    return a
+
+
+
+
+@dataclasses.dataclass(eq=False)
+class TransferFunction:
+    """Colour stops and an opacity curve over a data range, plus how to read the data.
+
+    Positions are data units, ascending (a repeated position is a jump); ``colors`` are
+    sRGB in [0, 1]; ``unit_distance`` None means the volume's default
+    (``default_unit_distance``). ``gradient_ramp`` = (positions, values) multiplies the
+    opacity by a curve over the gradient magnitude (2-D transfer function);
+    ``color_field`` names a second grid that drives the colour (None: the same field).
+    Assigning a field re-validates; ``replace`` gives a changed copy.
+
+    >>> tf = TransferFunction([0, 1], [[0, 0, 0], [1, 1, 1]], [0, 1], [0, 1])
+    >>> float(tf.evaluate(0.5)[1])
+    0.5
+    """
+
+    color_positions: np.ndarray
+    colors: np.ndarray
+    opacity_positions: np.ndarray
+    opacity_values: np.ndarray
+    vmin: float = None
+    vmax: float = None
+    unit_distance: float = None
+    scale: str = "linear"
+    linthresh: float = 1.0
+    outside: str = "clamp"
+    name: str = ""
+    interpolation: str = "linear"
+    gradient_ramp: tuple = None
+    color_field: str = None
+
+    def __post_init__(self):
+        def put(field, value):
+            object.__setattr__(self, field, value)
+
+        cp = _array(self.color_positions, "color_positions", 1)
+        colors = _array(self.colors, "colors", 2)
+        op = _array(self.opacity_positions, "opacity_positions", 1)
+        ov = _array(self.opacity_values, "opacity_values", 1)
+        least = 1 if self.interpolation == "constant" else 2
+        if len(cp) < least or colors.shape != (len(cp), 3):
+            raise TransferFunctionError(f"need at least {least} colour stops with (K, 3) "
+                                        f"colors; got {len(cp)} positions, colors {colors.shape}")
+        if len(op) < least or ov.shape != op.shape:
+            raise TransferFunctionError(f"need at least {least} opacity stops with as many "
+                                        f"values; got {len(op)} positions, {len(ov)} values")
+        for name, pos in (("color_positions", cp), ("opacity_positions", op)):
+            if np.any(np.diff(pos) < 0):
+                raise TransferFunctionError(f"{name} must be ascending, got {pos.tolist()}")
+        if colors.min() < 0 or colors.max() > 1 or ov.min() < 0 or ov.max() > 1:
+            raise TransferFunctionError("colors (sRGB) and opacity_values must lie in [0, 1]")
+        vmin = min(cp[0], op[0]) if self.vmin is None else self.vmin
+        vmax = max(cp[-1], op[-1]) if self.vmax is None else self.vmax
+        vmin, vmax = float(vmin), float(vmax)
+        if not (math.isfinite(vmin) and math.isfinite(vmax) and vmax > vmin):
+            raise TransferFunctionError(f"need finite vmin < vmax, got {vmin}, {vmax}")
+        self._check_choices()
+        if self.scale == "log" and (vmin <= 0 or min(cp[0], op[0]) <= 0):
+            raise TransferFunctionError(
+                f"a log scale needs vmin and every stop > 0 (vmin={vmin}, first stops "
+                f"{cp[0]}, {op[0]}); use scale='symlog' for data that reaches 0 or below"
+            )
+        ud = self.unit_distance
+        if ud is not None and not (math.isfinite(ud) and ud > 0):
+            raise TransferFunctionError(f"unit_distance must be positive or None, got {ud}")
+        if self.gradient_ramp is not None:
+            gp = _array(self.gradient_ramp[0], "gradient_ramp positions", 1)
+            gv = _array(self.gradient_ramp[1], "gradient_ramp values", 1)
+            if len(gp) < 2 or gv.shape != gp.shape or np.any(np.diff(gp) < 0):
+                raise TransferFunctionError("gradient_ramp needs ≥ 2 ascending positions and "
+                                            "as many values")
+            put("gradient_ramp", (gp, gv))
+        for field, value in (("color_positions", cp), ("colors", colors), ("vmin", vmin),
+                             ("opacity_positions", op), ("opacity_values", ov), ("vmax", vmax),
+                             ("unit_distance", None if ud is None else float(ud)),
+                             ("linthresh", float(self.linthresh)), ("name", str(self.name))):
+            put(field, value)
+        lin = srgb_to_linear(colors)
+        lin.flags.writeable = False
+        put("_colors_linear", lin)
+        put("_color_t", self.normalize(cp))
+        put("_opacity_t", self.normalize(op))
+
+    def __setattr__(self, name, value):
+        """Assigning a field re-validates the TF and refreshes its tables (arrays stay
+        read-only, so they can only change by assignment)."""
+        old = self.__dict__.get(name)
+        object.__setattr__(self, name, value)
+        if "_color_t" in self.__dict__ and not name.startswith("_"):
+            try:
+                self.__post_init__()
+            except TransferFunctionError:
+                object.__setattr__(self, name, old)  # a refused value leaves the TF as it was
+                raise
+
+    def _check_choices(self):
+        for field, allowed in (("scale", SCALES), ("outside", OUTSIDE),
+                               ("interpolation", INTERPOLATIONS)):
+            if getattr(self, field) not in allowed:
+                raise TransferFunctionError(f"{field} must be one of {allowed}, "
+                                            f"got {getattr(self, field)!r}")
+        if self.scale == "symlog" and not self.linthresh > 0:
+            raise TransferFunctionError(f"symlog needs linthresh > 0, got {self.linthresh}")
+        if self.color_field is not None and not isinstance(self.color_field, str):
+            raise TransferFunctionError(f"color_field must be a grid name, "
+                                        f"got {self.color_field!r}")
+
+    # -- the data axis -------------------------------------------------------------------
+
+    def _forward(self, s):
+        if self.scale == "log":
+            with np.errstate(divide="ignore", invalid="ignore"):
+                return np.where(s > 0, np.log10(np.where(s > 0, s, 1.0)), -np.inf)
+        if self.scale == "symlog":
+            return np.sign(s) * np.log10(1.0 + np.abs(s) / self.linthresh)
+        return s
+
+    def _inverse(self, y):
+        if self.scale == "log":
+            return 10.0**y
+        if self.scale == "symlog":
+            return np.sign(y) * self.linthresh * (10.0 ** np.abs(y) - 1.0)
+        return y
+
+    def normalize(self, s):
+        """Data values → t (0 at vmin, 1 at vmax), unclipped; float32 stays float32.
+
+        >>> float(TransferFunction.from_colormap("gray", vmin=1, vmax=100, scale="log")
+        ...       .normalize(10))
+        0.5
+        """
+        s = np.asarray(s)
+        dtype = np.float32 if s.dtype == np.float32 else np.float64
+        f0, f1 = self._forward(np.array([self.vmin, self.vmax]))
+        return ((self._forward(s.astype(np.float64)) - f0) / (f1 - f0)).astype(dtype)
+
+    def denormalize(self, t):
+        """t → data values, the inverse of ``normalize``.
+
+        >>> float(TransferFunction.from_colormap("gray", vmin=-1, vmax=3).denormalize(0.5))
+        1.0
+        """
+        f0, f1 = self._forward(np.array([self.vmin, self.vmax]))
+        return self._inverse(f0 + np.asarray(t, dtype=np.float64) * (f1 - f0))
+
+    # -- evaluation ----------------------------------------------------------------------
+
+    def _lookup(self, stops_t, values, t):
+        if self.interpolation == "constant":
+            i = np.clip(np.searchsorted(stops_t, t, side="right") - 1, 0, len(stops_t) - 1)
+            return values[i]
+        return interpolate(stops_t, values, t)
+
+    def _evaluate_t(self, t):
+        t = np.asarray(t, dtype=np.float64)
+        rgb = self._lookup(self._color_t, self._colors_linear, t)
+        alpha = self._lookup(self._opacity_t, self.opacity_values, t)
+        hidden = np.isnan(t)
+        if self.outside == "transparent":
+            hidden |= (t < 0) | (t > 1)
+        alpha = np.where(hidden, 0.0, alpha)
+        rgb = np.where(np.isnan(t)[..., None], 0.0, rgb)
+        return rgb, alpha
+
+    def evaluate(self, s):
+        """``(rgb_linear (..., 3), alpha (...))`` at data values ``s``; float32 stays float32.
+
+        >>> tf = TransferFunction([0, 1], [[0, 0, 0], [1, 1, 1]], [0, 1], [0, 1])
+        >>> tf.evaluate(0.5)[0].tolist()  # half-way in linear RGB (sRGB 0.735)
+        [0.5, 0.5, 0.5]
+        """
+        s = np.asarray(s)
+        rgb, alpha = self._evaluate_t(self.normalize(s))
+        dtype = np.float32 if s.dtype == np.float32 else np.float64
+        return rgb.astype(dtype), alpha.astype(dtype)
+
+    def extinction(self, s, unit_distance=None):
+        """σ(s) = −ln(1 − α(s)) / unit_distance, α clipped at 1 − 1e-6 so σ stays finite.
+
+        ``unit_distance`` defaults to the TF's own; pass ``default_unit_distance(shape,
+        spacing)`` when that is None.
+
+        >>> tf = TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity="flat")
+        >>> round(float(tf.extinction(0.3, unit_distance=2.0)), 6)  # −ln(0.5) / 2
+        0.346574
+        """
+        ud = self.unit_distance if unit_distance is None else float(unit_distance)
+        if ud is None or not ud > 0:
+            raise TransferFunctionError(
+                "extinction needs a positive unit_distance: pass unit_distance= or set it "
+                "on the TransferFunction (default_unit_distance(shape, spacing) gives VTK's)"
+            )
+        alpha = self.evaluate(s)[1]
+        return (-np.log1p(-np.clip(alpha, 0.0, ALPHA_MAX)) / ud).astype(alpha.dtype)
+
+    def gradient_factor(self, g):
+        """The gradient-magnitude opacity factor at ``g`` (1 without a gradient_ramp).
+
+        >>> TransferFunction.from_colormap("gray", vmin=0, vmax=1).gradient_factor(3.0)
+        array(1.)
+        """
+        if self.gradient_ramp is None:
+            return np.ones_like(np.asarray(g, dtype=np.float64))
+        return interpolate(*self.gradient_ramp, g)
+
+    def lut(self, n=1024):
+        """``(values, rgb_linear, alpha)`` at ``n`` points evenly spaced in t over [vmin, vmax].
+
+        >>> values, rgb, alpha = TransferFunction.from_colormap("gray", vmin=0, vmax=2).lut(3)
+        >>> values.tolist(), alpha.tolist()
+        ([0.0, 1.0, 2.0], [0.0, 0.5, 1.0])
+        """
+        t = np.linspace(0.0, 1.0, int(n))
+        return (self.denormalize(t), *self._evaluate_t(t))
+
+    # -- Blender's Color Ramp ------------------------------------------------------------
+
+    def to_ramps(self, max_stops=MAX_STOPS):
+        """The Color Ramp stops for colour (linear RGB) and opacity, fitted to ``max_stops``.
+
+        Stops lie on t ∈ [0, 1]; a TF with few enough stops is copied exactly (zero error).
+
+        >>> spec = TransferFunction.from_colormap("viridis", vmin=0, vmax=1).to_ramps()
+        >>> len(spec.color_positions) <= 32 and float(spec.color_error.max()) <= 1 / 255
+        True
+        """
+        ct, cv = self._stops01(self._color_t, self._colors_linear)
+        ot, ov = self._stops01(self._opacity_t, self.opacity_values)
+        constant = self.interpolation == "constant"
+        if constant and max(len(ct), len(ot)) > max_stops:
+            raise TransferFunctionError(
+                f"a constant ramp holds at most {max_stops} stops; this one needs "
+                f"{max(len(ct), len(ot))} (fewer classes, or merge some)"
+            )
+        pc, vc, _ = fit_ramp(ct, cv, max_stops, metric=linear_to_srgb)
+        po, vo, _ = fit_ramp(ot, ov, max_stops)
+        fitted_c, fitted_o = self._lookup(pc, vc, ct), self._lookup(po, vo, ot)
+        return RampSpec(
+            color_positions=pc,
+            colors_linear=vc,
+            opacity_positions=po,
+            opacity_values=vo,
+            color_error=np.abs(linear_to_srgb(fitted_c) - linear_to_srgb(cv)).max(axis=0),
+            color_error_linear=np.abs(fitted_c - cv).max(axis=0),
+            opacity_error=float(np.abs(fitted_o - ov).max()),
+            interpolation="CONSTANT" if constant else "LINEAR",
+        )
+
+    def _stops01(self, t, values):
+        """The stops cut to t ∈ [0, 1] (the ramp's input range), at least two of them.
+
+        Stops outside are replaced by the curve's value at 0 or 1; the ramp holds its end
+        values beyond its stops, as the TransferFunction does.
+        """
+        keep = (t >= 0) & (t <= 1)
+        head = [0.0] if t[0] < 0 and not np.any(t == 0) else []
+        tail = [1.0] if (t[-1] > 1 and not np.any(t == 1)) or keep.sum() + len(head) < 2 else []
+        ends = np.array(head + tail)
+        new_t = np.concatenate([ends[:len(head)], t[keep], ends[len(head):]])
+        ends_v = self._lookup(t, values, ends).reshape((len(ends),) + values.shape[1:])
+        return new_t, np.concatenate([ends_v[:len(head)], values[keep], ends_v[len(head):]])
+
+    @classmethod
+    def from_ramps(cls, spec, vmin, vmax, **fields):
+        """Rebuild a TransferFunction from a RampSpec read back from Blender.
+
+        ``fields`` are the other TransferFunction fields (scale, linthresh, outside,
+        unit_distance, name, gradient_ramp, color_field); colours go back to sRGB.
+
+        >>> tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1)
+        >>> back = TransferFunction.from_ramps(tf.to_ramps(), 0, 1)
+        >>> len(back.color_positions) <= 32
+        True
+        """
+        probe = cls([vmin, vmax], [[0, 0, 0]] * 2, [vmin, vmax], [0, 0], vmin, vmax,
+                    **{k: v for k, v in fields.items() if k in ("scale", "linthresh")})
+        colors = linear_to_srgb(np.clip(np.asarray(spec.colors_linear, np.float64), 0, 1))
+        return cls(probe.denormalize(spec.color_positions), np.clip(colors, 0, 1),
+                   probe.denormalize(spec.opacity_positions), spec.opacity_values, vmin, vmax,
+                   interpolation="constant" if spec.interpolation == "CONSTANT" else "linear",
+                   **fields)
+
+    # -- constructors --------------------------------------------------------------------
+
+    @classmethod
+    def from_colormap(cls, cmap="viridis", vmin=None, vmax=None, *, data=None,
+                      opacity="linear", opacity_from=None, percentile=(1, 99),
+                      unit_distance=None, scale="linear", linthresh=1.0, outside="clamp",
+                      name=None, **fields):
+        """A colormap over [vmin, vmax] with an opacity curve, PyVista style.
+
+        * ``cmap``: a colormap name (``colormaps.get_colormap``) or an (N, 3) sRGB array.
+        * ``vmin``/``vmax``: default to the ``percentile`` range of ``data``.
+        * ``opacity``: a preset name (``opacity.PRESETS``, on t ∈ [0, 1]), ``(name,
+          {params})``, a number (flat), a list of numbers (evenly spaced over the range),
+          a list of ``(value, alpha)`` pairs in data units, or ``"auto"`` (see ``auto``).
+        * ``opacity_from``: transparent below this data value or percentile of ``data``
+          ('60%' or 'p60'); the opacity curve is squeezed onto the part above.
+
+        >>> import numpy as np
+        >>> a = np.random.default_rng(0).normal(size=(16, 16, 16))
+        >>> tf = TransferFunction.from_colormap("viridis", data=a, opacity="linear",
+        ...                                     opacity_from="60%")
+        >>> float(tf.evaluate(np.percentile(a, 59))[1])
+        0.0
+        """
+        log = scale == "log"
+        if vmin is None or vmax is None:
+            if data is None:
+                raise TransferFunctionError("give vmin and vmax, or data= to take them from")
+            lo, hi = data_range(data, percentile, positive=log)
+            vmin = lo if vmin is None else vmin
+            vmax = hi if vmax is None else vmax
+        if isinstance(cmap, str):
+            colors, label = get_colormap(cmap), cmap
+        else:
+            colors, label = _array(cmap, "cmap colours", 2), "custom"
+        axis = cls([vmin, vmax], [[0, 0, 0]] * 2, [vmin, vmax], [0, 0], vmin, vmax,
+                   scale=scale, linthresh=linthresh)
+        positions = axis.denormalize(np.linspace(0.0, 1.0, len(colors)))
+        op, ov = cls._opacity_curve(axis, opacity, data)
+        if opacity_from is not None:
+            pct = _percent(opacity_from)
+            if pct is not None and data is None:
+                raise TransferFunctionError("opacity_from as a percentile needs data=")
+            start = (float(opacity_from) if pct is None
+                     else float(np.percentile(_finite(data, log), pct)))
+            t0 = float(np.clip(axis.normalize(start), 0.0, 1.0))
+            t = axis.normalize(op)
+            op = axis.denormalize(np.concatenate([[0.0, t0], t0 + t * (1 - t0)]))
+            ov = np.concatenate([[0.0, 0.0], ov])
+        return cls(positions, colors, op, ov, vmin, vmax, unit_distance=unit_distance,
+                   scale=scale, linthresh=linthresh, outside=outside,
+                   name=label if name is None else name, **fields)
+
+    @staticmethod
+    def _opacity_curve(axis, spec, data):
+        """(positions in data units, values) for an opacity spec of from_colormap."""
+        if isinstance(spec, str) and spec == "auto":
+            if data is None:
+                raise TransferFunctionError("opacity='auto' needs data=")
+            return _auto_opacity(axis, data)
+        if isinstance(spec, str) or (isinstance(spec, tuple) and len(spec) == 2
+                                     and isinstance(spec[0], str)):
+            name, params = (spec, {}) if isinstance(spec, str) else spec
+            t, values = _opacity.opacity_preset(name, **dict(params))
+            return axis.denormalize(t), values
+        if isinstance(spec, (int, float)):
+            t, values = _opacity.flat(float(spec))
+            return axis.denormalize(t), values
+        pairs = np.asarray(spec, dtype=np.float64)
+        if pairs.ndim == 1 and len(pairs) >= 2:
+            return axis.denormalize(np.linspace(0.0, 1.0, len(pairs))), pairs
+        if pairs.ndim == 2 and pairs.shape[1] == 2 and len(pairs) >= 2:
+            return pairs[:, 0], pairs[:, 1]
+        raise TransferFunctionError(
+            f"opacity {spec!r} is not a preset name, (name, params), number, list of "
+            "alphas or list of (value, alpha) pairs"
+        )
+
+    @classmethod
+    def auto(cls, data, cmap="viridis", opacity="auto", percentile=(1, 99), **kwargs):
+        """Data-driven defaults: range from robust percentiles (NaN ignored) and the
+        "auto" opacity rule.
+
+        Auto opacity: transparent up to the upper edge of the most populated bin of a
+        256-bin histogram over [vmin, vmax] (the background), then rising linearly to 1
+        at vmax (the upper percentile). If that bin is the last one the ramp starts at
+        vmin instead.
+
+        >>> import numpy as np
+        >>> a = np.zeros((16, 16, 16)); a[4:12, 4:12, 4:12] = np.linspace(0, 1, 8)
+        >>> float(TransferFunction.auto(a).evaluate(0.0)[1])
+        0.0
+        """
+        return cls.from_colormap(cmap, data=data, opacity=opacity, percentile=percentile,
+                                 **kwargs)
+
+    @classmethod
+    def labels(cls, classes, palette="tab10", hidden=(0,), alpha=1.0, unit_distance=None,
+               name="labels"):
+        """One colour per integer class, nearest-class lookup, ``hidden`` classes transparent.
+
+        ``classes`` is a number of classes (0 … n−1) or the class values. Piecewise
+        constant (Blender's CONSTANT ramp): stops at vmin = first − ½ and half-way between
+        neighbouring classes; colours from ``colormaps.categorical_palette``.
+
+        >>> tf = TransferFunction.labels(3)
+        >>> tf.evaluate([0, 1, 2])[1].tolist()
+        [0.0, 1.0, 1.0]
+        """
+        values = np.unique(np.arange(classes) if np.ndim(classes) == 0 else
+                           np.asarray(classes, dtype=np.float64))
+        if values.size == 0:
+            raise TransferFunctionError("labels needs at least one class")
+        positions = np.concatenate([[values[0] - 0.5], (values[:-1] + values[1:]) / 2])
+        opacity = np.where(np.isin(values, np.asarray(hidden, dtype=np.float64)), 0.0, alpha)
+        return cls(positions, categorical_palette(len(values), palette), positions, opacity,
+                   values[0] - 0.5, values[-1] + 0.5, unit_distance=unit_distance, name=name,
+                   interpolation="constant")
+
+    # -- values, files -------------------------------------------------------------------
+
+    def replace(self, **changes):
+        """A copy with some fields changed.
+
+        >>> TransferFunction.from_colormap("gray", vmin=0, vmax=1).replace(vmax=2).vmax
+        2.0
+        """
+        names = [f.name for f in dataclasses.fields(self)]
+        return type(self)(**{n: changes.get(n, getattr(self, n)) for n in names})
+
+    def to_dict(self):
+        """A JSON-ready dict (schema ``volplot.transfer_function``, version 1).
+
+        >>> TransferFunction.from_colormap("gray", vmin=0, vmax=1).to_dict()["version"]
+        1
+        """
+        gradient = None if self.gradient_ramp is None else {
+            "positions": self.gradient_ramp[0].tolist(), "values": self.gradient_ramp[1].tolist()}
+        return {
+            "schema": SCHEMA, "version": SCHEMA_VERSION, "name": self.name,
+            "vmin": self.vmin, "vmax": self.vmax, "scale": self.scale,
+            "linthresh": self.linthresh, "outside": self.outside,
+            "interpolation": self.interpolation, "unit_distance": self.unit_distance,
+            "color": {"positions": self.color_positions.tolist(), "srgb": self.colors.tolist()},
+            "opacity": {"positions": self.opacity_positions.tolist(),
+                        "values": self.opacity_values.tolist()},
+            "gradient_opacity": gradient, "color_field": self.color_field,
+        }
+
+    @classmethod
+    def from_dict(cls, d, source="<dict>"):
+        """The inverse of ``to_dict``; a bad dict raises TransferFunctionError naming ``source``.
+
+        >>> tf = TransferFunction.from_colormap("gray", vmin=0, vmax=1)
+        >>> TransferFunction.from_dict(tf.to_dict()) == tf
+        True
+        """
+        if not isinstance(d, dict) or d.get("schema") != SCHEMA:
+            raise TransferFunctionError(f"{source} is not a volplot transfer function "
+                                        f"(expected \"schema\": \"{SCHEMA}\")")
+        if d.get("version") != SCHEMA_VERSION:
+            raise TransferFunctionError(f"{source} has schema version {d.get('version')!r}; "
+                                        f"this volplot reads version {SCHEMA_VERSION}")
+        try:
+            gradient = d.get("gradient_opacity")
+            return cls(
+                d["color"]["positions"], d["color"]["srgb"],
+                d["opacity"]["positions"], d["opacity"]["values"], d["vmin"], d["vmax"],
+                unit_distance=d.get("unit_distance"), scale=d.get("scale", "linear"),
+                linthresh=d.get("linthresh", 1.0), outside=d.get("outside", "clamp"),
+                name=d.get("name", ""), interpolation=d.get("interpolation", "linear"),
+                gradient_ramp=None if gradient is None else (gradient["positions"],
+                                                             gradient["values"]),
+                color_field=d.get("color_field"),
+            )
+        except (KeyError, TypeError) as exc:
+            raise TransferFunctionError(f"{source} lacks or mistypes {exc}") from None
+        except TransferFunctionError as exc:
+            raise TransferFunctionError(f"{source}: {exc}") from None
+
+    def to_json(self, path=None):
+        """The JSON text; with ``path``, also written atomically (temp file + os.replace).
+
+        >>> TransferFunction.from_colormap("gray", vmin=0, vmax=1).to_json()[:1]
+        '{'
+        """
+        text = json.dumps(self.to_dict(), indent=1)
+        if path is not None:
+            path = Path(path)
+            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+            try:
+                with os.fdopen(fd, "w", encoding="utf-8") as f:
+                    f.write(text)
+                    f.flush()
+                    os.fsync(f.fileno())
+                os.replace(tmp, path)
+            except BaseException:
+                os.unlink(tmp)
+                raise
+        return text
+
+    @classmethod
+    def from_json(cls, path_or_text):
+        """Read a TF from JSON text or a file path; bad input raises TransferFunctionError.
+
+        >>> tf = TransferFunction.from_colormap("gray", vmin=0, vmax=1)
+        >>> TransferFunction.from_json(tf.to_json()) == tf
+        True
+        """
+        text, source = path_or_text, "the JSON text"
+        if isinstance(path_or_text, Path) or not str(path_or_text).lstrip().startswith("{"):
+            source = f"file {str(path_or_text)!r}"
+            try:
+                text = Path(path_or_text).read_text(encoding="utf-8")
+            except (OSError, UnicodeDecodeError) as exc:
+                raise TransferFunctionError(f"cannot read {source}: {exc}") from None
+        try:
+            d = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise TransferFunctionError(f"{source} is not valid JSON: {exc}") from None
+        return cls.from_dict(d, source)
+
+    def isclose(self, other, atol=1e-9):
+        """Equal up to ``atol`` in every number (same choices, names and stop counts).
+
+        >>> tf = TransferFunction.from_colormap("gray", vmin=0, vmax=1)
+        >>> tf.isclose(tf.replace(vmax=1 + 1e-12))
+        True
+        """
+        if not isinstance(other, TransferFunction):
+            return False
+        for f in dataclasses.fields(self):
+            a, b = getattr(self, f.name), getattr(other, f.name)
+            if f.name == "gradient_ramp" and a is not None and b is not None:
+                a, b = np.concatenate(a), np.concatenate(b)
+            if isinstance(a, (np.ndarray, float)) and isinstance(b, (np.ndarray, float)):
+                if np.shape(a) != np.shape(b) or not np.allclose(a, b, rtol=0, atol=atol):
+                    return False
+            elif a != b:
+                return False
+        return True
+
+    def __eq__(self, other):
+        if not isinstance(other, TransferFunction):
+            return NotImplemented
+        return self.isclose(other, atol=0.0)
+
+    __hash__ = None
+
+    def __repr__(self):
+        return (f"TransferFunction({self.name!r}, vmin={self.vmin:g}, vmax={self.vmax:g}, "
+                f"scale={self.scale!r}, {len(self.color_positions)} colour stops, "
+                f"{len(self.opacity_positions)} opacity stops, "
+                f"unit_distance={self.unit_distance})")
+
+
+def _auto_opacity(axis, data):
+    """The "auto" rule (see TransferFunction.auto) on the axis's range, in data units."""
+    log = axis.scale == "log"
+    counts, edges = histogram(data, 256, axis.vmin, axis.vmax, log=log)
+    mode = int(np.argmax(counts))
+    start = float(edges[mode + 1]) if mode + 1 < len(counts) else axis.vmin
+    t0 = float(np.clip(axis.normalize(start), 0.0, 1.0))
+    return axis.denormalize(np.array([0.0, t0, 1.0])), np.array([0.0, 0.0, 1.0])

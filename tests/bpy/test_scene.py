@@ -1,0 +1,142 @@
+"""Scene building: the material recipe, read-back, presets, binding checks, in-place updates."""
+
+import bpy
+import numpy as np
+import pytest
+
+import volplot
+from volplot.camera import Camera
+from volplot.colorspace import linear_to_srgb
+from volplot.errors import SceneError
+from volplot.render import render
+from volplot.render_settings import PRESETS
+from volplot.scene import (
+    add_to_scene,
+    apply_settings,
+    build_material,
+    check_grid_binding,
+    read_material,
+    set_camera,
+)
+from volplot.transfer import TransferFunction
+
+F32 = 1e-6  # node sockets and ramp stops store float32
+
+
+def blob(n=24, name="density"):
+    return volplot.Volume.from_expression("exp(-(x*x + y*y + z*z) * 8)", ((-1, 1),) * 3,
+                                          (n, n, n), name=name)
+
+
+TFS = {
+    "viridis-threshold": TransferFunction.from_colormap(
+        "viridis", vmin=0, vmax=1, opacity=("threshold", {"at": 180 / 255, "ramp": True})),
+    "magma-log": TransferFunction.from_colormap("magma", vmin=1e-3, vmax=1, scale="log",
+                                                opacity="sigmoid"),
+    "coolwarm-symlog": TransferFunction.from_colormap("coolwarm", vmin=-10, vmax=10,
+                                                      scale="symlog", linthresh=0.5),
+    "gray-transparent": TransferFunction.from_colormap("gray", vmin=0.2, vmax=0.8,
+                                                       outside="transparent"),
+    "labels": TransferFunction.labels(4, hidden=(0, 2)),
+}
+
+
+@pytest.mark.parametrize("key", sorted(TFS))
+def test_material_reads_back_equal(empty_scene, key):
+    tf = TFS[key]
+    mat = build_material(tf, "density", unit_distance=0.05)
+    back, ud, grid = read_material(mat)
+    assert grid == "density" and ud == pytest.approx(0.05, rel=F32)
+    fitted = TransferFunction.from_ramps(tf.to_ramps(), tf.vmin, tf.vmax, scale=tf.scale,
+                                         linthresh=tf.linthresh, outside=tf.outside,
+                                         unit_distance=0.05)
+    assert back.isclose(fitted, atol=1e-5), (back, fitted)
+    s = back.denormalize(np.linspace(-0.1, 1.1, 2001)) if tf.scale == "linear" else \
+        back.denormalize(np.linspace(0, 1, 2001))
+    rgb_a, a_a = back.evaluate(s)
+    rgb_b, a_b = tf.evaluate(s)
+    if tf.interpolation == "linear":  # nearest-class maps jump at the same places
+        assert np.abs(linear_to_srgb(rgb_a) - linear_to_srgb(rgb_b)).max() <= 1 / 255
+        assert np.abs(a_a - a_b).max() <= 1 / 255
+
+
+def test_user_edit_is_read_back(empty_scene):
+    mat = build_material(TFS["viridis-threshold"], "density", unit_distance=0.1)
+    ramp = mat.node_tree.nodes["volplot.color_ramp"].color_ramp
+    ramp.elements[0].color = (1.0, 0.0, 0.0, 1.0)
+    mat.node_tree.nodes["volplot.normalize"].inputs[2].default_value = 2.0
+    back, _, _ = read_material(mat)
+    assert back.vmax == 2.0
+    np.testing.assert_allclose(back.evaluate(np.float64(0.0))[0], (1, 0, 0), atol=F32)
+
+
+def test_recipe_nodes(empty_scene):
+    obj = add_to_scene(blob(), TFS["viridis-threshold"])
+    nodes = obj.data.materials[0].node_tree.nodes
+    assert tuple(nodes["volplot.absorption"].inputs["Color"].default_value)[:3] == (0, 0, 0)
+    assert nodes["volplot.attribute"].attribute_name == "density"
+    assert obj.data.render.precision == "FULL" and obj.data.render.clipping == 0.0
+    assert obj.data.render.space == "OBJECT"
+    assert [list(r) for r in obj.matrix_world] == np.eye(4).tolist()
+    assert obj.data.materials[0].cycles.volume_interpolation == "LINEAR"
+    frames = {n.label for n in nodes if n.bl_idname == "NodeFrame"}
+    assert {"1 Sample the grid", "2 Classify: transfer function"} <= frames
+    assert all(n.label for n in nodes)
+
+
+def test_update_in_place_and_several_volumes(empty_scene):
+    a = add_to_scene(blob(), TFS["viridis-threshold"], name="a")
+    b = add_to_scene(blob(16, name="other"), TFS["gray-transparent"], name="b")
+    assert a.data.materials[0] != b.data.materials[0]
+    again = add_to_scene(blob(), TFS["magma-log"], name="a")
+    assert again == a and len(bpy.data.objects) == 2 and len(a.data.materials) == 1
+    assert read_material(a.data.materials[0])[0].scale == "log"
+    assert read_material(b.data.materials[0])[2] == "other"
+
+
+def test_grid_file_is_reused_by_content(empty_scene, tmp_path, monkeypatch):
+    monkeypatch.setenv("VOLPLOT_CACHE", str(tmp_path))
+    add_to_scene(blob(), TFS["viridis-threshold"], name="a")
+    add_to_scene(blob(), TFS["viridis-threshold"], name="b")
+    add_to_scene(blob(20), TFS["viridis-threshold"], name="c")
+    assert len(list((tmp_path / "vdb").glob("*.vdb"))) == 2
+
+
+def test_misspelt_grid_name_raises(empty_scene):
+    obj = add_to_scene(blob(), TFS["viridis-threshold"])
+    obj.data.materials[0].node_tree.nodes["volplot.attribute"].attribute_name = "densty"
+    with pytest.raises(SceneError, match="densty"):
+        check_grid_binding(obj)
+    set_camera(Camera.frame(np.array([[-1.0] * 3, [1.0] * 3]), resolution=(8, 8)))
+    with pytest.raises(SceneError, match="densty"):
+        render("check")
+
+
+def test_not_a_volplot_material(empty_scene):
+    mat = bpy.data.materials.new("plain")
+    with pytest.raises(SceneError, match="not a volplot material"):
+        read_material(mat)
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_presets_set_what_they_say(empty_scene, name):
+    s = bpy.context.scene
+    p = apply_settings(name)
+    c = s.cycles
+    assert s.render.engine == "CYCLES" and c.samples == p.samples
+    assert not c.use_adaptive_sampling and not c.use_denoising
+    assert c.sample_clamp_direct == 0 and c.sample_clamp_indirect == 0
+    assert c.pixel_filter_type == p.pixel_filter and c.filter_width == pytest.approx(
+        p.filter_width)
+    assert c.volume_biased == p.biased and c.volume_step_rate == pytest.approx(p.step_rate)
+    assert s.view_settings.view_transform == "Standard" and s.view_settings.look == "None"
+    assert s.view_settings.exposure == 0 and s.view_settings.gamma == 1
+    assert c.film_exposure == 1.0
+    assert (name == "check") == (p.filter_width < 0.1 and p.biased)
+    assert (name == "unbiased") == (not p.biased)
+
+
+def test_threads_setting(empty_scene):
+    apply_settings(PRESETS["check"].with_(threads=1))
+    assert bpy.context.scene.render.threads_mode == "FIXED"
+    assert bpy.context.scene.render.threads == 1
