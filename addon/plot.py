@@ -45,22 +45,25 @@ class Plot:
         return render(preset, scene=self.scene, resolution=resolution, samples=samples,
                       paths=paths, **changes)
 
-    def reference(self, **options) -> np.ndarray:
-        """The numpy reference caster's image of the same scene (read back from Blender)."""
+    def reference(self, background=(0.0, 0.0, 0.0), **options) -> np.ndarray:
+        """The numpy reference caster's image of the scene as Blender holds it: transfer
+        function read back from the material (as Cycles tabulates it) and camera read back
+        from the scene."""
         from .raycast import raycast
 
-        tf, ud, _ = read_material(self.object.data.materials[0])
-        tf.unit_distance = ud
+        tf, _, _ = read_material(self.object.data.materials[0])
         camera = read_camera(self.scene)
-        return raycast(self.volume, tf, camera, clip_planes=self.clip_planes,
-                       clip_box=self.clip_box, **options)
+        return raycast(self.volume, tf.tabulated(), camera, background=background,
+                       clip_planes=self.clip_planes, clip_box=self.clip_box, **options)
 
-    def check(self, resolution=None, **options):
-        """Render the ``check`` preset and the reference caster; return their comparison."""
+    def check(self, background=(0.0, 0.0, 0.0), **options):
+        """Render the ``check`` preset and the reference caster; return their comparison
+        (RGB, plus alpha when the background is transparent)."""
         from .compare import compare
 
-        cycles = self.render("check", resolution=resolution).rgba
-        return compare(cycles, self.reference(**options))
+        cycles = self.render("check", background=background).rgba
+        reference = self.reference(background=background, **options)
+        return compare(cycles, reference, ignore_alpha=background != "transparent")
 
 
 def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "viridis",

@@ -26,6 +26,8 @@ import numpy as np
 from .errors import TransferFunctionError
 
 MAX_STOPS = 32  # Blender's Color Ramp limit
+#: Cycles bakes every Color Ramp into this many evenly spaced samples and interpolates them.
+CYCLES_RAMP_TABLE = 256
 _WINDOW = 32  # longest segment, in samples, the position search considers (at least)
 _LAWSON_ITERATIONS = 20
 

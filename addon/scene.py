@@ -12,6 +12,7 @@ import hashlib
 import json
 import math
 import os
+import warnings
 from pathlib import Path
 
 import bpy
@@ -43,7 +44,8 @@ def content_hash(volume: Volume) -> str:
     """Hash of values, geometry and fields: same content, same cached file."""
     h = hashlib.blake2b(digest_size=16)
     h.update(json.dumps([volume.name, volume.shape, volume.spacing, volume.origin,
-                         sorted(volume.fields), __version__]).encode())
+                         volume.background, volume.units, sorted(volume.fields),
+                         __version__]).encode())
     for _, block in volume.slabs():
         h.update(block.tobytes())
     for name in sorted(volume.fields):
@@ -94,7 +96,8 @@ def _scale_nodes(tf) -> tuple[list, list, tuple]:
     return [], [], ("attribute", "Fac")
 
 
-def _nodes_spec(tf, grid: str, unit_distance: float, clip_planes, clip_box) -> tuple[list, list]:
+def _nodes_spec(tf, grid: str, unit_distance: float, clip_planes, clip_box,
+                domain_box=None) -> tuple[list, list]:
     """The material as data: (nodes, links). Each node: name, type, label, location, frame,
     inputs {socket: value}, props {attr: value}."""
     f0, f1 = (float(v) for v in tf._forward(np.array([tf.vmin, tf.vmax], float)))
@@ -160,7 +163,7 @@ def _nodes_spec(tf, grid: str, unit_distance: float, clip_planes, clip_box) -> t
         alpha = ("outside.alpha", 0)
     links.append((*alpha, "alpha_max", 0))
     sigma_out = ("sigma", 0)
-    clips = _clip_nodes(clip_planes, clip_box)
+    clips = _clip_nodes(clip_planes, clip_box, domain_box)
     if clips:
         mask_nodes, mask_links, mask_out = clips
         nodes += mask_nodes
@@ -172,21 +175,23 @@ def _nodes_spec(tf, grid: str, unit_distance: float, clip_planes, clip_box) -> t
     return nodes, links
 
 
-def _clip_nodes(clip_planes, clip_box):
-    """Inside test on object coordinates: product of (n·(p − p0) ≥ 0) and the box test."""
+def _clip_nodes(clip_planes, clip_box, domain_box=None):
+    """Inside test on object coordinates: product of (n·(p − p0) ≥ 0) and the box tests."""
     tests = []
     for i, (point, normal) in enumerate(clip_planes or ()):
         n = np.asarray(normal, float)
         n = n / np.linalg.norm(n)
         offset = float(np.dot(n, np.asarray(point, float)))
         tests.append((f"plane{i}", tuple(n), offset))
-    if clip_box is not None:
-        lo, hi = (np.asarray(v, float) for v in clip_box)
+    for key, box in (("box", clip_box), ("domain", domain_box)):
+        if box is None:
+            continue
+        lo, hi = (np.asarray(v, float) for v in box)
         for axis in range(3):
             e = np.zeros(3)
             e[axis] = 1.0
-            tests.append((f"box{axis}lo", tuple(e), float(lo[axis])))
-            tests.append((f"box{axis}hi", tuple(-e), float(-hi[axis])))
+            tests.append((f"{key}{axis}lo", tuple(e), float(lo[axis])))
+            tests.append((f"{key}{axis}hi", tuple(-e), float(-hi[axis])))
     if not tests:
         return None
     nodes = [dict(name="coords", type="ShaderNodeTexCoord", label="Object coordinates",
@@ -274,15 +279,19 @@ def _read_ramp(node, channels: int):
 
 
 def build_material(tf, grid: str, unit_distance: float, material=None, clip_planes=(),
-                   clip_box=None):
-    """The emission–absorption material for a TransferFunction (created or rebuilt in place)."""
+                   clip_box=None, domain_box=None):
+    """The emission–absorption material for a TransferFunction (created or rebuilt in place).
+
+    ``domain_box`` (world min and max corners) limits the medium to where the field is
+    defined; add_to_scene sets it when the grid background itself is not transparent.
+    """
     from .ramp_fit import MAX_STOPS
 
     if unit_distance <= 0 or not np.isfinite(unit_distance):
         raise SceneError(f"unit distance must be positive, got {unit_distance}")
     mat = material or compat.new_material(f"volplot {grid}")
     compat.material_volume_settings(mat)
-    nodes, links = _nodes_spec(tf, grid, unit_distance, clip_planes, clip_box)
+    nodes, links = _nodes_spec(tf, grid, unit_distance, clip_planes, clip_box, domain_box)
     build_tree(mat.node_tree, nodes, links)
     spec = tf.to_ramps(MAX_STOPS)
     t = mat.node_tree.nodes
@@ -359,7 +368,8 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     if volume.name not in grids:
         raise SceneError(f"{path} has grids {sorted(grids)}, not {volume.name!r}")
     mat = data.materials[0] if len(data.materials) else None
-    mat = build_material(tf, volume.name, ud, mat, clip_planes, clip_box)
+    mat = build_material(tf, volume.name, ud, mat, clip_planes, clip_box,
+                         _domain_box(volume, tf))
     if not len(data.materials):
         data.materials.append(mat)
     if obj is None:
@@ -369,6 +379,22 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     obj[PROP_KEY] = json.dumps({"grid": volume.name, "file": str(path), "unit_distance": ud,
                                 "units": volume.units})
     return obj
+
+
+def _domain_box(volume: Volume, tf):
+    """The field's support (voxel centres ± one voxel) when its background is not
+    transparent, else None. Cycles marches whole leaf nodes beyond the array, where the
+    field equals the background; the box keeps the medium to where the caster sees it."""
+    alpha = float(np.asarray(tf.evaluate(np.float64(volume.background))[1]))
+    if alpha <= 0:
+        return None
+    warnings.warn(
+        f"the transfer function gives the grid background ({volume.background:g}) opacity "
+        f"{alpha:.3g}, so the volume's faces show a skin of it; pass background=<a value "
+        "with zero opacity> to Volume.from_array (for example -1000 for CT in HU)",
+        stacklevel=3)
+    spacing = np.asarray(volume.spacing)
+    return volume.bounds[0] - spacing, volume.bounds[1] + spacing
 
 
 def check_grid_binding(obj) -> None:
@@ -460,6 +486,7 @@ def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings
     scene.view_settings.exposure = 0.0
     scene.view_settings.gamma = 1.0
     scene.display_settings.display_device = "sRGB"
+    r.dither_intensity = 0.0  # 8-bit files are the exact rounding of the float image
     if settings.threads:
         r.threads_mode = "FIXED"
         r.threads = settings.threads

@@ -36,7 +36,7 @@ from . import opacity as _opacity
 from .colormaps import categorical_palette, get_colormap
 from .colorspace import linear_to_srgb, srgb_to_linear
 from .errors import TransferFunctionError
-from .ramp_fit import MAX_STOPS, fit_ramp, interpolate
+from .ramp_fit import CYCLES_RAMP_TABLE, MAX_STOPS, fit_ramp, interpolate
 
 SCHEMA = "volplot.transfer_function"
 SCHEMA_VERSION = 1
@@ -391,6 +391,23 @@ class TransferFunction:
         return (self.denormalize(t), *self._evaluate_t(t))
 
     # -- Blender's Color Ramp ------------------------------------------------------------
+
+    def tabulated(self, n=CYCLES_RAMP_TABLE):
+        """This TF as Cycles evaluates it: sampled at ``n`` evenly spaced t and interpolated
+        linearly between samples (Cycles bakes each Color Ramp into 256 samples).
+
+        >>> tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1)
+        >>> len(tf.tabulated().color_positions)
+        256
+        """
+        if self.interpolation == "constant":
+            return self
+        t = np.linspace(0.0, 1.0, int(n))
+        rgb, alpha = self._evaluate_t(t)
+        return self.replace(color_positions=self.denormalize(t),
+                            colors=np.clip(linear_to_srgb(rgb), 0.0, 1.0),
+                            opacity_positions=self.denormalize(t), opacity_values=alpha)
+
 
     def to_ramps(self, max_stops=MAX_STOPS):
         """The Color Ramp stops for colour (linear RGB) and opacity, fitted to ``max_stops``.

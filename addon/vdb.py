@@ -94,11 +94,11 @@ class WriteReport:
                 f"{100 * self.ratio:.1f}% of dense)")
 
 
-def to_grids(volume: Volume, background: float = 0.0, tolerance: float = 0.0,
-             shell: bool = False) -> list:
+def to_grids(volume: Volume, tolerance: float = 0.0, shell: bool = False) -> list:
     """OpenVDB grids for the volume's primary field and each extra field.
 
-    Voxels within ``tolerance`` of ``background`` are inactive and pruned. Data are copied
+    The grid background is ``volume.background`` (0 for the extra fields); voxels within
+    ``tolerance`` of it are inactive and pruned. Data are copied
     slab by slab, so a memmap or zarr source never needs to fit in memory. ``shell=True``
     also activates (at the background value) every voxel next to an active one, including
     one voxel outside the array: Cycles bounds its ray marching by active leaves, and
@@ -115,6 +115,7 @@ def to_grids(volume: Volume, background: float = 0.0, tolerance: float = 0.0,
         volume.fields.items()
     ]
     for name, vol in sources:
+        background = vol.background
         if shell:
             grid = _shell_grid(vdb, vol, background, tolerance)
         else:
@@ -129,8 +130,8 @@ def to_grids(volume: Volume, background: float = 0.0, tolerance: float = 0.0,
     return grids
 
 
-def write_vdb(path, volume: Volume, background: float = 0.0, tolerance: float = 0.0,
-              overwrite: bool = True, shell: bool = False) -> WriteReport:
+def write_vdb(path, volume: Volume, tolerance: float = 0.0, overwrite: bool = True,
+              shell: bool = False) -> WriteReport:
     """Write a Volume (and its fields, as named grids) to ``path`` atomically.
 
     The file is written to a temporary name in the same folder and renamed over the
@@ -143,7 +144,7 @@ def write_vdb(path, volume: Volume, background: float = 0.0, tolerance: float = 
         raise VDBError(f"{path} exists; pass overwrite=True to replace it")
     if not path.parent.is_dir():
         raise VDBError(f"{path.parent} is not a folder; create it first")
-    grids = to_grids(volume, background, tolerance, shell)
+    grids = to_grids(volume, tolerance, shell)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".vdb.part", dir=path.parent)
     os.close(fd)
     try:
@@ -312,7 +313,7 @@ def _grid_to_volume(grid, path: Path) -> Volume:
         if min(shape) < 1:
             raise VDBError(f"{path}: grid {grid.name!r} has no active voxels")
     dtype = np.int32 if grid.valueTypeName.startswith("int") else np.float32
-    arr = np.zeros(shape, dtype)
+    arr = np.full(shape, grid.background, dtype)
     grid.copyToArray(arr, tuple(int(v) for v in lo))
     origin = np.asarray(grid.transform.indexToWorld(tuple(float(v) for v in lo)))
     unit = np.asarray(grid.transform.indexToWorld((1.0, 1.0, 1.0))) - np.asarray(
@@ -330,4 +331,5 @@ def _grid_to_volume(grid, path: Path) -> Volume:
         units=str(info.get("units", meta.get("units", ""))),
         value_range=(float(vrange[0]), float(vrange[1])),
         provenance=prov,
+        background=float(grid.background),
     )

@@ -13,6 +13,7 @@ Example::
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import warnings
 from collections.abc import Callable
@@ -39,7 +40,9 @@ class Volume:
     ``data`` is float32 (or int32 for label volumes) indexed ``[x, y, z]``; it may be a
     lazy slab source (a numpy memmap, zarr, h5py or dask array) that is read one x-slab at a
     time when written. ``fields`` holds extra named grids of the same shape (for example
-    ``gradient_magnitude`` or a second quantity that drives colour).
+    ``gradient_magnitude`` or a second quantity that drives colour). ``background`` is the
+    value of the field everywhere outside the array (the grid background): choose one the
+    transfer function makes transparent, such as −1000 for CT data in Hounsfield units.
     """
 
     data: Any
@@ -50,6 +53,7 @@ class Volume:
     value_range: tuple[float, float] = (0.0, 0.0)
     provenance: dict = field(default_factory=dict)
     fields: dict[str, np.ndarray] = field(default_factory=dict)
+    background: float = 0.0
 
     # ----------------------------------------------------------------- constructors
     @classmethod
@@ -63,13 +67,14 @@ class Volume:
         nan: str | float | None = None,
         labels: bool = False,
         provenance: dict | None = None,
+        background: float = 0.0,
     ) -> Volume:
         """Wrap a 3-D array indexed ``[x, y, z]``.
 
         Any real dtype: bool and integers keep exact values (float32 holds integers up to
         2**24; beyond that pass ``labels=True`` to keep an int32 grid). float64 is converted
         to float32 and a warning is recorded when values lose precision. NaN and Inf are
-        refused unless ``nan="background"`` (replace by 0) or ``nan=<value>``.
+        refused unless ``nan="background"`` (replace by ``background``) or ``nan=<value>``.
         numpy memmaps and other sliceable arrays (zarr, h5py, dask) are not loaded: they are
         checked and written slab by slab.
 
@@ -85,7 +90,10 @@ class Volume:
                 f"array dtype {dtype} is not real numbers; pass bool, integer or float data "
                 "(complex data: pass np.abs(a) or a.real)"
             )
-        nan_value = _nan_replacement(nan)
+        background = float(background)
+        if not np.isfinite(background):
+            raise VolumeError(f"background must be a finite number, got {background}")
+        nan_value = _nan_replacement(nan, background)
         prov = {"source": "array", "shape": list(shape), "dtype": str(dtype)}
         prov.update(provenance or {})
         lazy = _is_lazy(a)
@@ -122,6 +130,7 @@ class Volume:
             units=str(units),
             value_range=(vmin, vmax),
             provenance=prov,
+            background=background,
         )
 
     @classmethod
@@ -224,10 +233,7 @@ class Volume:
         a = self.array().astype(np.float32, copy=False)
         grads = np.gradient(a, *[float(s) for s in self.spacing])
         mag = np.sqrt(sum(g.astype(np.float32) ** 2 for g in grads)).astype(np.float32)
-        fields = dict(self.fields)
-        fields[_check_name(name)] = mag
-        return Volume(self.data, self.spacing, self.origin, self.name, self.units,
-                      self.value_range, dict(self.provenance), fields)
+        return self._with_fields(name, mag)
 
     def with_field(self, name: str, values) -> Volume:
         """Add a second named grid of the same shape (for example temperature)."""
@@ -235,10 +241,11 @@ class Volume:
         if other.shape != self.shape:
             raise VolumeError(f"field {name!r} has shape {other.shape}, the volume {self.shape}; "
                               "resample it onto the same grid first")
-        fields = dict(self.fields)
-        fields[_check_name(name)] = other.array()
-        return Volume(self.data, self.spacing, self.origin, self.name, self.units,
-                      self.value_range, dict(self.provenance), fields)
+        return self._with_fields(name, other.array())
+
+    def _with_fields(self, name: str, values: np.ndarray) -> Volume:
+        return dataclasses.replace(self, provenance=dict(self.provenance),
+                                   fields={**self.fields, _check_name(name): values})
 
     def write_vdb(self, path, **kw):
         """Write this volume (and its fields) to a .vdb file; see :func:`volplot.vdb.write_vdb`."""
@@ -367,7 +374,7 @@ class _Scan:
             raise VolumeError(
                 f"{self.bad} of {int(np.prod(shape))} values are NaN or Inf (first at index "
                 f"{self.first_bad}, all within index box {lo}..{hi}); pass nan='background' to "
-                "replace them by the background 0, or nan=<value> to replace them by a value"
+                "replace them by the background value, or nan=<value> to replace them by a value"
             )
         if self.bad:
             prov["nan"] = {"replaced": self.bad, "with": nan}
@@ -386,14 +393,14 @@ class _Scan:
         return float(lo), float(hi)
 
 
-def _nan_replacement(nan) -> float | None:
+def _nan_replacement(nan, background: float) -> float | None:
     if nan is None:
         return None
     if isinstance(nan, str):
         if nan != "background":
             raise VolumeError(f"nan={nan!r} is not an option; use None (refuse), 'background' "
                               "or a number")
-        return 0.0
+        return background
     value = float(nan)
     if not np.isfinite(value):
         raise VolumeError("nan=<value> must be a finite number")

@@ -206,3 +206,14 @@ def test_missing_module_names_the_fix(monkeypatch):
     monkeypatch.delitem(__import__("sys").modules, "bpy", raising=False)
     with pytest.raises(VDBError, match="pip install bpy"):
         vdbmod.openvdb_module()
+
+
+def test_background_round_trips_and_is_not_stored_as_data(tmp_path):
+    a = np.full((10, 10, 10), -1000, np.float32)
+    a[3:6, 3:6, 3:6] = 40
+    v = Volume.from_array(a, background=-1000, units="HU")
+    report = write_vdb(tmp_path / "ct.vdb", v)
+    assert report.active_voxels["density"] == 27
+    back = read_vdb(tmp_path / "ct.vdb")
+    assert back.background == -1000
+    np.testing.assert_array_equal(back.data, a)

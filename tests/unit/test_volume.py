@@ -133,3 +133,12 @@ def test_with_field_checks_shape():
     assert v.with_field("temperature", np.ones((2, 3, 4))).fields["temperature"].sum() == 24
     with pytest.raises(VolumeError, match="shape"):
         v.with_field("temperature", np.ones((2, 3, 5)))
+
+
+def test_nan_background_uses_the_volume_background():
+    a = np.zeros((2, 2, 2), np.float32)
+    a[0, 0, 0] = np.nan
+    v = Volume.from_array(a, nan="background", background=-1000)
+    assert v.data[0, 0, 0] == -1000 and v.background == -1000
+    with pytest.raises(VolumeError, match="background"):
+        Volume.from_array(a, background=np.inf)

@@ -1,0 +1,624 @@
+"""The numpy reference renderer: the emission–absorption integral that Cycles computes.
+
+Optical model (design.md): extinction ``σ(s) = −ln(1 − α(s)) / unit_distance`` per world
+unit, emission ``c(s)·σ(s)``, ``L = ∫ c σ T ds + T_total · background``, ``T = exp(−∫σ)``.
+
+Sampling. The field is the trilinear interpolation of the voxel-centre samples with the
+volume's ``background`` (the grid background, usually 0) outside the array, so it reaches
+the background one voxel beyond the last centre;
+each ray is clipped (slab test) to that dilated box and to the camera's clip range. The
+interval ``[t0, t1]`` is split into ``K = ceil((t1 − t0)/step)`` EQUAL steps of length
+``h = (t1 − t0)/K ≤ step`` and each step is sampled at its centre (midpoint rule: error
+O(h²), exact for a constant field), with ``α_step = 1 − exp(−σ(s)·h)``. Classification
+comes after interpolation (post-classification) from a lookup table of σ and linear colour
+with linear interpolation between ``lut_size`` entries spanning every value a sample can take
+(the data range and the background), built with ``tf.evaluate`` so the TF's own handling
+of values outside ``[vmin, vmax]`` is kept. Compositing is front to back (Eq. 6–7), all
+active rays of a tile advancing one step together (slice-based order); rays that leave
+the box or pass ``early_termination`` opacity are dropped from the working set.
+
+Empty-space skipping uses 8³ blocks of the padded grid, each with the value range of its
+cells' corners (so trilinear support is covered); a block whose largest σ over that range is
+exactly 0 is jumped over, which leaves the image bit-identical.
+
+Pre-integration (Engel et al. 2001) uses fixed steps of length ``step`` (the last one
+shorter), the value linear between the samples at both ends, and a table over (front, back)
+value of the segment's opacity and premultiplied colour integrated with fine sub-steps.
+
+>>> import numpy as np, volplot
+>>> from volplot.camera import Camera
+>>> v = volplot.Volume.from_array(np.ones((8, 8, 8)))
+>>> class TF:  # any object with evaluate(s) -> (rgb, alpha) and unit_distance
+...     unit_distance = 1.0
+...     def evaluate(self, s):
+...         s = np.asarray(s, float)
+...         return np.ones(s.shape + (3,)), np.clip(s, 0, 1) * 0.5
+>>> cam = Camera.frame(v.bounds, view="+x", resolution=(16, 16))
+>>> img = raycast(v, TF(), cam)
+>>> img.shape
+(16, 16, 4)
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from .errors import VolplotError
+
+MODES = ("emission_absorption", "lit", "mip", "average")
+#: Largest opacity used before taking −ln(1 − α): keeps σ finite (27.6 per unit distance).
+ALPHA_MAX = 1.0 - 1e-12
+_BLOCK = 8  # edge of an empty-space-skipping block, in cells
+_PREINT_TABLE = 256  # pre-integration table size per axis
+_PREINT_SUB = 64  # sub-steps per segment when building the table
+
+
+def raycast(volume, tf, camera, step=None, background=(0.0, 0.0, 0.0), early_termination=0.99,
+            preintegrated=False, clip_planes=(), clip_box=None, mode="emission_absorption",
+            light_direction=None, threads=None, tile=64, lut_size=4096,
+            empty_space_skipping=True, lighting=(0.3, 0.7, 0.0, 32.0)) -> np.ndarray:
+    """Render ``volume`` through ``tf`` seen by ``camera``: float32 (H, W, 4) linear RGBA.
+
+    Row 0 is the top of the image; alpha is 1 − transmittance; RGB is composited over
+    ``background`` (linear RGB; ``'transparent'`` means black, i.e. premultiplied RGB).
+    ``step`` defaults to half the smallest spacing. ``clip_planes`` is a sequence of
+    ``(point, normal)`` pairs in world coordinates keeping the side the normal points to
+    (``(x − point)·normal ≥ 0``); ``clip_box`` ``(min, max)`` keeps the inside; both multiply
+    σ at each sample point, as the Cycles material does. ``mode``: 'emission_absorption',
+    'lit' (colour × (ambient + diffuse·|n·l|) + specular·|n·h|^shininess with
+    ``lighting = (ambient, diffuse, specular, shininess)``, n the normalised central-difference
+    gradient of the interpolated field, l ``light_direction`` pointing towards the light,
+    default a headlight), 'mip' (TF colour of the largest value on the ray, alpha 1 where
+    the ray meets the box) or 'average' (TF colour of the length-weighted mean value).
+    ``threads`` (default: all cores) render ``tile`` × ``tile`` pixel tiles concurrently;
+    the image does not depend on it. See the module docstring for the integration rule.
+
+    >>> import numpy as np, volplot
+    >>> from volplot.camera import Camera
+    >>> class TF:
+    ...     unit_distance = 1.0
+    ...     def evaluate(self, s):
+    ...         s = np.asarray(s, float)
+    ...         return np.ones(s.shape + (3,)), np.full(s.shape, 0.5)
+    >>> v = volplot.Volume.from_array(np.ones((4, 4, 4)))
+    >>> img = raycast(v, TF(), Camera.frame(v.bounds, "+z", resolution=(8, 8)))
+    >>> float(img[4, 4, 3]) > 0.9
+    True
+    """
+    caster = Raycaster(volume, tf, step=step, preintegrated=preintegrated,
+                       clip_planes=clip_planes, clip_box=clip_box, mode=mode,
+                       lut_size=lut_size, empty_space_skipping=empty_space_skipping,
+                       lighting=lighting)
+    return caster.render(camera, background=background, early_termination=early_termination,
+                         light_direction=light_direction, threads=threads, tile=tile)
+
+
+class Raycaster:
+    """The precomputed state of :func:`raycast` (padded grid, tables, block grid).
+
+    Build it once to render many cameras of one volume and transfer function.
+
+    >>> import numpy as np, volplot
+    >>> from volplot.camera import Camera, turntable
+    >>> class TF:
+    ...     unit_distance = 1.0
+    ...     def evaluate(self, s):
+    ...         s = np.asarray(s, float)
+    ...         return np.ones(s.shape + (3,)), np.full(s.shape, 0.5)
+    >>> v = volplot.Volume.from_array(np.ones((4, 4, 4)))
+    >>> rc = Raycaster(v, TF())
+    >>> frames = [rc.render(c) for c in turntable(v.bounds, 3, resolution=(8, 8))]
+    """
+
+    def __init__(self, volume, tf, step=None, preintegrated=False, clip_planes=(),
+                 clip_box=None, mode="emission_absorption", lut_size=4096,
+                 empty_space_skipping=True, lighting=(0.3, 0.7, 0.0, 32.0)):
+        if mode not in MODES:
+            raise VolplotError(f"mode {mode!r} is not one of {MODES}")
+        data = np.asarray(volume.array(), dtype=np.float32)
+        self.mode = mode
+        self.n = np.array(data.shape)
+        self.spacing = np.asarray(volume.spacing, float)
+        self.origin = np.asarray(volume.origin, float)
+        self.step = float(step) if step is not None else 0.5 * float(self.spacing.min())
+        if not self.step > 0:
+            raise VolplotError(f"step must be positive, got {step!r}")
+        ud = getattr(tf, "unit_distance", None)
+        self.unit_distance = float(ud) if ud is not None else float(volume.default_unit_distance)
+        self.tf = tf
+        self.lighting = tuple(float(x) for x in lighting)
+        self.background = float(getattr(volume, "background", 0.0))
+        self.grid, self.strides = _pair_grid(data, self.background)
+        self.lo, self.hi = _sample_range(data, self.background)
+        self.lut_size = max(int(lut_size), 2)
+        sigma, rgb, alpha = _tables(tf, self.lo, self.hi, self.lut_size, self.unit_distance)
+        self.sigma_lut, self.rgb_lut = _pairs(sigma), [_pairs(c) for c in rgb.T]
+        self.ramp = None
+        ramp = getattr(tf, "gradient_ramp", None)
+        if ramp is not None:
+            gm = _pair_grid(_field(volume, "gradient_magnitude"))[0]
+            self.ramp = (gm, np.asarray(ramp[0], float), np.asarray(ramp[1], float),
+                         _pairs(alpha))
+        self.colour = None
+        cf = getattr(tf, "color_field", None)
+        if cf:
+            cdata = _field(volume, cf)
+            clo, chi = _sample_range(cdata)
+            crgb = _tables(tf, clo, chi, self.lut_size, self.unit_distance)[1]
+            self.colour = (_pair_grid(cdata)[0], clo, chi, [_pairs(c) for c in crgb.T])
+        self.clips = _clip_halfspaces(clip_planes, clip_box, self.origin, self.spacing)
+        self.preintegrated = bool(preintegrated)
+        if self.preintegrated:
+            if mode != "emission_absorption" or self.ramp is not None or self.colour is not None:
+                raise VolplotError("preintegrated=True supports mode='emission_absorption' "
+                                   "with a 1-D transfer function only; turn it off for 'lit', "
+                                   "'mip', 'average', gradient ramps and colour fields")
+            self.preint = _preintegrate(sigma, rgb, self.step)
+        skip = (empty_space_skipping and mode in ("emission_absorption", "lit")
+                and not self.preintegrated)
+        self.blocks = self._block_grid(data, sigma) if skip else None
+
+    # ------------------------------------------------------------------ set-up
+    def _block_grid(self, data, sigma):
+        """Per 8³ block of padded cells: True where σ is 0 for every value it can take."""
+        nb = -(-(self.n + 2) // _BLOCK)
+        full = np.full(tuple(nb * _BLOCK + 1), self.background, np.float32)
+        full[1:self.n[0] + 1, 1:self.n[1] + 1, 1:self.n[2] + 1] = data
+        # block b owns cells [bB, bB + B) whose trilinear corners are [bB, bB + B]
+        win = np.lib.stride_tricks.sliding_window_view(full, (_BLOCK + 1,) * 3)
+        win = win[::_BLOCK, ::_BLOCK, ::_BLOCK]
+        bmin, bmax = win.min(axis=(3, 4, 5)), win.max(axis=(3, 4, 5))
+        n = len(sigma)
+        scale = (n - 1) / (self.hi - self.lo) if self.hi > self.lo else 0.0
+        j0 = np.clip(np.floor((bmin - self.lo) * scale).astype(np.int64) - 1, 0, n - 1)
+        j1 = np.clip(np.floor((bmax - self.lo) * scale).astype(np.int64) + 2, 0, n - 1)
+        nonzero = np.concatenate([[0], np.cumsum(sigma > 0)])
+        empty = (nonzero[j1 + 1] - nonzero[j0]) == 0
+        return np.ascontiguousarray(empty).ravel(), (int(nb[1]) * int(nb[2]), int(nb[2]))
+
+    # ------------------------------------------------------------------ render
+    def render(self, camera, background=(0.0, 0.0, 0.0), early_termination=0.99,
+               light_direction=None, threads=None, tile=64) -> np.ndarray:
+        """Render one camera; the arguments are those of :func:`raycast`."""
+        if isinstance(background, str):
+            if background != "transparent":
+                raise VolplotError(f"background {background!r}: give linear RGB or "
+                                   "'transparent'")
+            bg = np.zeros(3)
+        else:
+            bg = np.broadcast_to(np.asarray(background, float), (3,))
+        thr = 1.0 if early_termination is None else float(early_termination)
+        if not 0 < thr <= 1:
+            raise VolplotError(f"early_termination {early_termination!r} must be in (0, 1]")
+        light = None
+        if light_direction is not None:
+            light = np.asarray(light_direction, float)
+            light = light / np.linalg.norm(light)
+        origins, dirs = camera.rays()
+        h, w = origins.shape[:2]
+        tmax = (camera.clip_end - camera.clip_start) / np.maximum(dirs @ camera.forward, 1e-12)
+        image = np.zeros((h, w, 4), np.float32)
+        tile = max(int(tile), 1)
+        boxes = [(r, c) for r in range(0, h, tile) for c in range(0, w, tile)]
+
+        def work(box):
+            r, c = box
+            sl = (slice(r, r + tile), slice(c, c + tile))
+            o, d, t = origins[sl], dirs[sl], tmax[sl]
+            rgb, a = self._tile(o.reshape(-1, 3), d.reshape(-1, 3), t.reshape(-1), thr, light)
+            shape = o.shape[:2]
+            image[sl + (slice(0, 3),)] = (rgb + (1.0 - a)[:, None] * bg).reshape(shape + (3,))
+            image[sl + (3,)] = a.reshape(shape)
+
+        nthreads = threads or os.cpu_count() or 1
+        if nthreads == 1 or len(boxes) == 1:
+            for b in boxes:
+                work(b)
+        else:
+            with ThreadPoolExecutor(max_workers=int(nthreads)) as pool:
+                list(pool.map(work, boxes))
+        return image
+
+    def _tile(self, o, d, tmax, thr, light):
+        """Composite the rays ``o + t·d`` (world, unit d): returns rgb (N, 3), alpha (N,)."""
+        rgb = np.zeros((len(o), 3), np.float32)
+        alpha = np.zeros(len(o), np.float32)
+        oq = (o - self.origin) / self.spacing + 1.0  # padded index space
+        dq = d / self.spacing
+        t0, t1 = _slab(oq, dq, self.n + 1.0)
+        t0 = np.maximum(t0, 0.0)
+        t1 = np.minimum(t1, tmax)
+        hit = np.flatnonzero(t1 > t0)
+        if hit.size == 0:
+            return rgb, alpha
+        oq, dq, t0, t1, d = oq[hit], dq[hit], t0[hit], t1[hit], d[hit]
+        lights = -d if light is None else np.broadcast_to(light, d.shape)
+        if self.preintegrated:
+            c, a = self._march_preint(oq, dq, t0, t1, thr)
+        else:
+            c, a = self._march(oq, dq, t0, t1, thr, -d, lights)
+        rgb[hit] = c
+        alpha[hit] = a
+        return rgb, alpha
+
+    # ------------------------------------------------------------------ sampling
+    def _sample(self, grid, q):
+        """Trilinear value at padded index positions q (3, N), float32."""
+        frac, whole = np.modf(q)
+        i = whole.astype(np.int32)
+        return _trilinear(grid, self.strides, i, frac), i, frac
+
+    def _inside(self, q):
+        inside = None
+        for a, b in self.clips:
+            t = a[0] * q[0] + a[1] * q[1] + a[2] * q[2] + b >= 0
+            inside = t if inside is None else inside & t
+        return inside
+
+    def _lut(self, s, lo, hi):
+        n = self.lut_size
+        t = (s - np.float32(lo)) * np.float32((n - 2) / (hi - lo) if hi > lo else 0.0)
+        np.clip(t, 0.0, n - 2.0, out=t)
+        frac, whole = np.modf(t)
+        return whole.astype(np.int32), frac
+
+    def _extinction(self, q, i, fr, s):
+        """σ at the samples (after gradient ramp and clipping)."""
+        j, f = self._lut(s, self.lo, self.hi)
+        sigma = _lerp_pair(self.sigma_lut, j, f)
+        if self.ramp is not None:
+            gm, pos, val, alpha_lut = self.ramp
+            g = np.interp(_trilinear(gm, self.strides, i, fr), pos, val).astype(np.float32)
+            a = np.clip(_lerp_pair(alpha_lut, j, f) * g, 0.0, ALPHA_MAX)
+            sigma = (-np.log1p(-a.astype(float)) / self.unit_distance).astype(np.float32)
+        if self.clips:
+            sigma *= self._inside(q)
+        return sigma, j, f
+
+    def _emission(self, q, i, fr, j, f, view, lights):
+        if self.colour is not None:
+            grid, clo, chi, lut = self.colour
+            j, f = self._lut(_trilinear(grid, self.strides, i, fr), clo, chi)
+        else:
+            lut = self.rgb_lut
+        c = np.stack([_lerp_pair(ch, j, f) for ch in lut])
+        if self.mode == "lit":
+            c = self._shade(q, c, view, lights)
+        return c
+
+    def _shade(self, q, c, view, lights):
+        ka, kd, ks, shininess = self.lighting
+        top = self.n[:, None] + 1.0
+        grad = np.empty_like(q)
+        for axis in range(3):
+            e = np.zeros((3, 1), np.float32)
+            e[axis] = 1.0
+            plus = self._sample(self.grid, np.clip(q + e, 0.0, top))[0]
+            minus = self._sample(self.grid, np.clip(q - e, 0.0, top))[0]
+            grad[axis] = (plus - minus) / np.float32(2.0 * self.spacing[axis])
+        norm = np.sqrt((grad * grad).sum(0))
+        flat = norm <= 1e-30
+        nrm = grad / np.where(flat, 1.0, norm)
+        ndl = np.abs((nrm * lights.T).sum(0))
+        ndl[flat] = 1.0
+        shade = ka + kd * ndl
+        out = c * shade.astype(np.float32)
+        if ks:
+            half = lights.T + view.T
+            half /= np.linalg.norm(half, axis=0, keepdims=True)
+            ndh = np.abs((nrm * half).sum(0))
+            ndh[flat] = 1.0
+            out += np.float32(ks) * (ndh ** shininess).astype(np.float32)
+        return out
+
+    # ------------------------------------------------------------------ marching
+    def _march(self, oq, dq, t0, t1, thr, view, lights):
+        """Midpoint rule with K equal steps per ray, slice-based, with compaction."""
+        n_rays = len(t0)
+        steps = np.ceil((t1 - t0) / self.step - 1e-9).astype(np.int32)
+        np.maximum(steps, 1, out=steps)
+        h = (t1 - t0) / steps
+        p0 = (oq + (t0 + 0.5 * h)[:, None] * dq).T.astype(np.float32)
+        dp = (h[:, None] * dq).T.astype(np.float32)
+        hq = h.astype(np.float32)
+        ids = np.arange(n_rays)
+        k = np.zeros(n_rays, np.int32)
+        color = np.zeros((3, n_rays), np.float32)
+        acc = np.zeros(n_rays, np.float32)
+        out_c = np.zeros((3, n_rays), np.float32)
+        out_a = np.zeros(n_rays, np.float32)
+        mode = self.mode
+        if mode == "mip":
+            acc.fill(-np.inf)
+        weight = np.zeros(n_rays, np.float32)  # 'average': sampled length
+        blocks = self.blocks
+        since = 0
+        while len(ids):
+            kc = np.minimum(k, steps - 1)  # finished rays sample their last point, masked
+            q = p0 + kc * dp
+            s, i, fr = self._sample(self.grid, q)
+            live = k < steps
+            if mode not in ("mip", "average"):
+                live &= acc < thr  # a ray stays stopped until the next compaction
+            if mode in ("mip", "average"):
+                ok = live if not self.clips else live & self._inside(q)
+                if mode == "mip":
+                    np.maximum(acc, np.where(ok, s, -np.inf), out=acc)
+                else:
+                    acc += np.where(ok, s * hq, 0.0)
+                    weight += np.where(ok, hq, 0.0)
+                k += 1
+            else:
+                sigma, j, f = self._extinction(q, i, fr, s)
+                a = -np.expm1(-sigma * hq)
+                a *= live
+                wgt = (1.0 - acc) * a
+                vl = (view[ids], lights[ids]) if mode == "lit" else (None, None)
+                color += wgt * self._emission(q, i, fr, j, f, *vl)
+                acc += wgt
+                live &= acc < thr
+                if blocks is not None:
+                    k += self._skip(blocks, q, i, dp, hq, live)
+                else:
+                    k += 1
+            live &= k < steps
+            since += 1
+            dead = len(ids) - int(np.count_nonzero(live))
+            if dead and (dead * 8 >= len(ids) or since >= 8 or dead == len(ids)):
+                gone = ~live
+                out_c[:, ids[gone]] = color[:, gone]
+                out_a[ids[gone]] = acc[gone]
+                if mode == "average":
+                    weight_out = weight[gone]
+                    out_a[ids[gone]] = np.where(weight_out > 0, acc[gone] / np.maximum(
+                        weight_out, 1e-30), -np.inf)
+                keep = np.flatnonzero(live)
+                ids, k, steps, hq = ids[keep], k[keep], steps[keep], hq[keep]
+                p0, dp, color, acc = p0[:, keep], dp[:, keep], color[:, keep], acc[keep]
+                weight = weight[keep]
+                since = 0
+        if mode in ("mip", "average"):
+            return self._project_value(out_a)
+        return out_c.T, out_a
+
+    def _skip(self, blocks, q, i, dp, hq, live):
+        """Steps to advance: 1, or past the rest of an empty block (a full step of margin)."""
+        empty, (bx, by) = blocks
+        b = i >> 3
+        idx = b[0] * bx + b[1] * by + b[2]
+        e = np.flatnonzero(empty.take(idx) & live)
+        adv = np.ones(len(hq), np.int32)
+        if e.size:
+            qe, de = q[:, e], dp[:, e]  # de: one step in padded index units
+            lo = (b[:, e] * _BLOCK).astype(np.float32)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                exit_ = np.where(de > 0, (lo + _BLOCK - qe) / de,
+                                 np.where(de < 0, (lo - qe) / de, np.inf))
+            n_steps = np.ceil(np.min(exit_, axis=0)) - 1.0  # in steps from this sample
+            adv[e] = np.maximum(np.minimum(n_steps, 2**30), 1).astype(np.int32)
+        return adv
+
+    def _project_value(self, values):
+        hit = np.isfinite(values)
+        rgb = np.zeros((len(values), 3), np.float32)
+        if hit.any():
+            c = np.asarray(self.tf.evaluate(values[hit].astype(float))[0], float)
+            rgb[hit] = np.broadcast_to(c, (int(hit.sum()), 3))
+        return rgb, hit.astype(np.float32)
+
+    def _march_preint(self, oq, dq, t0, t1, thr):
+        """Fixed steps of length ``step`` (the last shorter), table lookup per segment."""
+        (tab_a, tab_c), lo, hi = self.preint, self.lo, self.hi
+        n_rays = len(t0)
+        length = t1 - t0
+        steps = np.maximum(np.ceil(length / self.step - 1e-9).astype(np.int32), 1)
+        last = (length - (steps - 1) * self.step).astype(np.float32)
+        base = (oq + t0[:, None] * dq).T.astype(np.float32)
+        dp = (self.step * dq).T.astype(np.float32)
+        end = (oq + t1[:, None] * dq).T.astype(np.float32)
+        ids = np.arange(n_rays)
+        k = np.zeros(n_rays, np.int32)
+        color = np.zeros((3, n_rays), np.float32)
+        acc = np.zeros(n_rays, np.float32)
+        out_c = np.zeros((3, n_rays), np.float32)
+        out_a = np.zeros(n_rays, np.float32)
+        p = _PREINT_TABLE
+        scale = np.float32((p - 1) / (hi - lo) if hi > lo else 0.0)
+        front = self._sample(self.grid, base)[0]
+        while len(ids):
+            is_last = k >= steps - 1
+            qb = np.where(is_last, end, base + (k + 1) * dp)
+            back = self._sample(self.grid, qb)[0]
+            x = np.clip((front - np.float32(lo)) * scale, 0, p - 1.0001)
+            y = np.clip((back - np.float32(lo)) * scale, 0, p - 1.0001)
+            fx, ix = np.modf(x)
+            fy, iy = np.modf(y)
+            cell = ix.astype(np.int32) * p + iy.astype(np.int32)
+            a = _bilinear(tab_a, cell, p, fx, fy)
+            c = np.stack([_bilinear(t, cell, p, fx, fy) for t in tab_c])
+            if is_last.any():  # a shorter last segment: the same profile, scaled length
+                r = last / np.float32(self.step)
+                short = np.where(is_last, 1.0 - (1.0 - a) ** r, a)
+                c *= np.where(a > 0, short / np.maximum(a, 1e-30), r)
+                a = short
+            if self.clips:
+                inside = self._inside(0.5 * (qb + base + k * dp))
+                a = a * inside
+                c *= inside
+            wgt = 1.0 - acc
+            color += wgt * c
+            acc += wgt * a
+            k += 1
+            live = (k < steps) & (acc < thr)
+            front = back
+            if not live.all():
+                gone = ~live
+                out_c[:, ids[gone]] = color[:, gone]
+                out_a[ids[gone]] = acc[gone]
+                keep = np.flatnonzero(live)
+                ids, k, steps, last, front = ids[keep], k[keep], steps[keep], last[keep], \
+                    front[keep]
+                base, dp, end = base[:, keep], dp[:, keep], end[:, keep]
+                color, acc = color[:, keep], acc[keep]
+        return out_c.T, out_a
+
+
+# ---------------------------------------------------------------------- helpers
+def _pair_grid(data, background=0.0):
+    """Grid padded with the background (1 layer low, 2 high), flattened as complex64
+    pairs (v[k], v[k + 1])."""
+    n = np.array(data.shape)
+    padded = np.full(tuple(n + 3), background, np.float32)
+    padded[1:n[0] + 1, 1:n[1] + 1, 1:n[2] + 1] = data
+    flat = padded.ravel()
+    pairs = np.zeros(flat.size, np.complex64)
+    pairs.real = flat
+    pairs.imag[:-1] = flat[1:]
+    strides = (int((n[1] + 3) * (n[2] + 3)), int(n[2] + 3))
+    return pairs, strides
+
+
+def _trilinear(grid, strides, i, frac):
+    sx, sy = strides
+    fx, fy, fz = frac
+    base = i[0] * sx
+    base += i[1] * sy
+    base += i[2]
+    out = []
+    for off in (0, sy, sx, sx + sy):
+        v = grid.take(base + off if off else base)
+        r = v.real
+        z = v.imag - r
+        z *= fz
+        z += r
+        out.append(z)
+    c0, c1, c2, c3 = out
+    c1 -= c0
+    c1 *= fy
+    c1 += c0
+    c3 -= c2
+    c3 *= fy
+    c3 += c2
+    c3 -= c1
+    c3 *= fx
+    c3 += c1
+    return c3
+
+
+def _pairs(table):
+    t = np.asarray(table, np.float32)
+    out = np.zeros(len(t), np.complex64)
+    out.real = t
+    out.imag[:-1] = t[1:]
+    out.imag[-1] = t[-1]
+    return out
+
+
+def _lerp_pair(table, j, f):
+    v = table.take(j)
+    r = v.real
+    out = v.imag - r
+    out *= f
+    out += r
+    return out
+
+
+def _bilinear(table, cell, p, fx, fy):
+    a = table.take(cell)
+    b = table.take(cell + 1)
+    c = table.take(cell + p)
+    d = table.take(cell + p + 1)
+    lo = a + fy * (b - a)
+    return lo + fx * (c + fy * (d - c) - lo)
+
+
+def _sample_range(data, background=0.0):
+    """Values a trilinear sample can take: the data range and the background."""
+    lo = min(float(np.min(data)), background)
+    hi = max(float(np.max(data)), background)
+    return lo, hi
+
+
+def _tables(tf, lo, hi, n, unit_distance):
+    values = np.linspace(lo, hi, n - 1) if hi > lo else np.full(n - 1, lo)
+    rgb, alpha = tf.evaluate(values)
+    rgb = np.broadcast_to(np.asarray(rgb, float), (n - 1, 3))
+    alpha = np.clip(np.broadcast_to(np.asarray(alpha, float), (n - 1,)), 0.0, ALPHA_MAX)
+    sigma = -np.log1p(-alpha) / unit_distance
+    return sigma, np.ascontiguousarray(rgb), alpha
+
+
+def _field(volume, name):
+    fields = getattr(volume, "fields", {}) or {}
+    if name not in fields:
+        raise VolplotError(f"the transfer function needs the field {name!r} but the volume has "
+                           f"{sorted(fields) or 'no extra fields'}; add it (for example "
+                           "volume.with_gradient_magnitude() or volume.with_field(name, values))")
+    return np.asarray(fields[name], np.float32)
+
+
+def _slab(oq, dq, top):
+    """Entry and exit distances of rays through the box [0, top] (padded index space)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ta = (0.0 - oq) / dq
+        tb = (top - oq) / dq
+    flat = dq == 0
+    inside = (oq >= 0) & (oq <= top)
+    near = np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(ta, tb))
+    far = np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(ta, tb))
+    return near.max(axis=1), far.min(axis=1)
+
+
+def _clip_halfspaces(planes, box, origin, spacing):
+    """Half-spaces ``a·q + b ≥ 0`` in padded index coordinates q."""
+    out = []
+
+    def add(point, normal):
+        point = np.asarray(point, float)
+        normal = np.asarray(normal, float)
+        if point.shape != (3,) or normal.shape != (3,) or not np.any(normal):
+            raise VolplotError(f"clip plane ({point!r}, {normal!r}) must be a point and a "
+                               "non-zero normal, each three numbers")
+        # world x = origin + (q − 1)·spacing
+        a = normal * spacing
+        b = float(np.dot(origin - spacing - point, normal))
+        out.append((a.astype(np.float32), np.float32(b)))
+
+    for plane in planes:
+        point, normal = plane
+        add(point, normal)
+    if box is not None:
+        lo, hi = (np.asarray(v, float) for v in box)
+        for axis in range(3):
+            e = np.zeros(3)
+            e[axis] = 1.0
+            add(lo, e)
+            add(hi, -e)
+    return out
+
+
+def _preintegrate(sigma, rgb, step):
+    """Tables (P, P) of segment opacity and premultiplied colour for a segment of ``step``."""
+    p, m = _PREINT_TABLE, _PREINT_SUB
+    n = len(sigma)
+    nodes = np.linspace(0.0, n - 1.0, p)  # LUT index of each table node
+    u = (np.arange(m) + 0.5) / m
+    tab_a = np.empty((p, p))
+    tab_c = np.empty((3, p, p))
+    dt = step / m
+    for row in range(p):
+        x = nodes[row] + (nodes[None, :] - nodes[row]) * u[:, None]  # (m, p) LUT positions
+        sig = np.interp(x, np.arange(n), sigma)
+        a = -np.expm1(-sig * dt)
+        trans = np.cumprod(np.vstack([np.ones((1, p)), 1.0 - a[:-1]]), axis=0)
+        w = a * trans
+        for ch in range(3):
+            tab_c[ch, row] = (w * np.interp(x, np.arange(n), rgb[:, ch])).sum(0)
+        tab_a[row] = -np.expm1(-sig.sum(0) * dt)
+    return tab_a.astype(np.float32).ravel(), [t.astype(np.float32).ravel() for t in tab_c]
+
+
+__all__ = ["MODES", "Raycaster", "raycast"]
