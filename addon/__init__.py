@@ -16,10 +16,10 @@ from .version import __version__
 from .volume import Volume, as_volume
 
 _LAZY = {
-    "plot": "plot", "frame_object": "plot", "Plot": "plot",
-    "add_to_scene": "scene", "render": "render",
-    "TransferFunction": "transfer", "Camera": "camera", "raycast": "raycast",
-    "compare": "compare",
+    "plot": "plotting", "frame_object": "plotting", "Plot": "plotting",
+    "add_to_scene": "scene", "render": "cycles",
+    "TransferFunction": "transfer", "Camera": "camera", "raycast": "caster",
+    "compare": "metrics",
 }
 
 __all__ = ["Volume", "VolplotError", "__version__", "as_volume", "read_vdb", "read_vdb_all",

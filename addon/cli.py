@@ -17,7 +17,7 @@ PAPER_FUNCTION = "x**2 + y**2 + z**2 - x**4 - y**4 - z**4"
 def demo(args) -> Path:
     """Render the reference paper's implicit function with its transfer function: values
     below 180/255 of the maximum transparent, colour and opacity rising above."""
-    from .plot import plot
+    from .plotting import plot
     from .transfer import TransferFunction
     from .volume import Volume
 
@@ -37,12 +37,11 @@ def demo(args) -> Path:
 
 
 def info(args) -> None:
-    """Print what a .vdb file holds without loading voxel data."""
-    from .vdb import vdb_info
+    """Print what a volume file holds without loading voxel data, one key per line."""
+    from .readers import info as file_info
 
-    for grid in vdb_info(args.path):
-        print(f"{grid.get('name')}: " + ", ".join(
-            f"{k}={v}" for k, v in sorted(grid.items()) if k not in ("name", "volplot")))
+    for key, value in file_info(args.path).items():
+        print(f"{key}: {value}")
 
 
 def parser() -> argparse.ArgumentParser:

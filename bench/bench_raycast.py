@@ -23,7 +23,7 @@ import numpy as np
 
 import volplot
 from volplot.camera import Camera
-from volplot.raycast import Raycaster
+from volplot.caster import Raycaster
 
 STOPS = np.array([0.0, 0.25, 0.45, 0.6, 0.75])  # value
 ALPHA = np.array([0.0, 0.0, 0.08, 0.3, 0.9])  # opacity per unit distance

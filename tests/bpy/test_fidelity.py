@@ -11,8 +11,8 @@ from PIL import Image
 
 import volplot
 from volplot.colorspace import linear_to_srgb
-from volplot.compare import compare, save_comparison
-from volplot.plot import plot
+from volplot.metrics import compare, save_comparison
+from volplot.plotting import plot
 from volplot.presets import ct_chest
 from volplot.transfer import TransferFunction
 

@@ -7,8 +7,8 @@ import pytest
 import volplot
 from volplot.camera import Camera
 from volplot.colorspace import linear_to_srgb
+from volplot.cycles import render
 from volplot.errors import SceneError
-from volplot.render import render
 from volplot.render_settings import PRESETS
 from volplot.scene import (
     add_to_scene,

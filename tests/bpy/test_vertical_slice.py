@@ -5,7 +5,7 @@ import numpy as np
 
 import volplot
 from volplot.camera import Camera
-from volplot.render import render
+from volplot.cycles import render
 from volplot.scene import add_to_scene, set_camera
 from volplot.transfer import TransferFunction
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from volplot.compare import compare, save_comparison
 from volplot.errors import VolplotError
+from volplot.metrics import compare, save_comparison
 
 pytestmark = pytest.mark.unit
 

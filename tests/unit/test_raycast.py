@@ -10,7 +10,7 @@ import pytest
 
 import volplot
 from volplot.camera import Camera
-from volplot.raycast import Raycaster, raycast
+from volplot.caster import Raycaster, raycast
 
 pytestmark = pytest.mark.unit
 

@@ -14,8 +14,8 @@ import bpy
 import numpy as np
 
 from .camera import Camera
+from .cycles import RenderResult, render
 from .errors import SceneError, VolplotError
-from .render import RenderResult, render
 from .scene import PROP_KEY, add_to_scene, new_scene, read_camera, read_material, set_camera
 from .transfer import TransferFunction
 from .volume import Volume, as_volume
@@ -49,7 +49,7 @@ class Plot:
         """The numpy reference caster's image of the scene as Blender holds it: transfer
         function read back from the material (as Cycles tabulates it) and camera read back
         from the scene."""
-        from .raycast import raycast
+        from .caster import raycast
 
         tf, _, _ = read_material(self.object.data.materials[0])
         camera = read_camera(self.scene)
@@ -59,7 +59,7 @@ class Plot:
     def check(self, background=(0.0, 0.0, 0.0), **options):
         """Render the ``check`` preset and the reference caster; return their comparison
         (RGB, plus alpha when the background is transparent)."""
-        from .compare import compare
+        from .metrics import compare
 
         cycles = self.render("check", background=background).rgba
         reference = self.reference(background=background, **options)
