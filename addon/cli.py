@@ -1,4 +1,4 @@
-"""The ``volplot`` command line: ``volplot demo``, ``volplot info FILE``.
+"""The ``volplot`` command line: ``volplot demo``, ``volplot check``, ``volplot info FILE``.
 
 Errors volplot raises on purpose are printed as one line and exit with status 2.
 """
@@ -14,7 +14,7 @@ from .errors import VolplotError
 PAPER_FUNCTION = "x**2 + y**2 + z**2 - x**4 - y**4 - z**4"
 
 
-def demo(args) -> Path:
+def demo(args) -> None:
     """Render the reference paper's implicit function with its transfer function: values
     below 180/255 of the maximum transparent, colour and opacity rising above."""
     from .plotting import plot
@@ -33,7 +33,41 @@ def demo(args) -> Path:
                       background=tuple(args.background))
     print(f"volplot demo: wrote {out.resolve()} ({args.size}×{args.size}, {args.voxels}³ voxels, "
           f"{result.settings.samples} samples, {result.seconds:.1f} s Cycles)")
-    return out
+
+
+def check(args) -> int:
+    """Render a plot with Cycles (``check`` preset) and the reference caster; print the
+    comparison. SOURCE is an expression, a volume file or a .blend whose volplot volumes are
+    checked as saved. Exit status 1 when the RMSE exceeds ``--tolerance``."""
+    import bpy
+
+    from .metrics import compare, save_comparison
+    from .plotting import Plot, plot
+
+    if args.source.endswith(".blend"):
+        bpy.ops.wm.open_mainfile(filepath=args.source)
+        plots = [Plot.from_object(o) for o in bpy.context.scene.objects
+                 if o.type == "VOLUME" and "volplot" in o]
+        if not plots:
+            raise VolplotError(f"{args.source} holds no volplot volumes")
+    else:
+        bounds = ((-1, 1),) * 3
+        plots = [plot(args.source, bounds=bounds, shape=(args.voxels,) * 3, cmap=args.cmap,
+                      opacity=args.opacity, view=args.view, projection=args.projection,
+                      resolution=(args.size, args.size), empty=True)]
+    worst = 0.0
+    for p in plots:
+        step = args.step * min(p.volume.spacing)
+        cycles = p.render("check").rgba
+        reference = p.reference(step=step, early_termination=1.0)
+        c = compare(cycles, reference, ignore_alpha=True)
+        print(f"{p.object.name}: Cycles 'check' preset against the reference caster "
+              f"(step {args.step:g} voxel)\n{c}")
+        if args.save:
+            for path in save_comparison(cycles, reference, args.save, p.object.name):
+                print(f"  wrote {path}")
+        worst = max(worst, c.rmse)
+    return 1 if worst > args.tolerance else 0
 
 
 def info(args) -> None:
@@ -59,6 +93,19 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--background", type=float, nargs=3, default=(0.0, 0.0, 0.0),
                    metavar=("R", "G", "B"), help="linear RGB background")
     d.set_defaults(run=demo)
+    c = sub.add_parser("check", help="render with Cycles and the reference caster, compare")
+    c.add_argument("source", nargs="?", default=PAPER_FUNCTION,
+                   help="expression on [-1, 1]³, volume file, or .blend (default: the paper's f)")
+    c.add_argument("--voxels", type=int, default=48)
+    c.add_argument("--size", type=int, default=64)
+    c.add_argument("--cmap", default="viridis")
+    c.add_argument("--opacity", default="linear")
+    c.add_argument("--view", default="iso")
+    c.add_argument("--projection", default="PERSP", choices=["PERSP", "ORTHO"])
+    c.add_argument("--step", type=float, default=0.125, help="caster step in voxels")
+    c.add_argument("--tolerance", type=float, default=1e-3, help="largest RMSE that passes")
+    c.add_argument("--save", metavar="DIR", help="write both images and their difference")
+    c.set_defaults(run=check)
     i = sub.add_parser("info", help="print the grids and metadata of a .vdb file")
     i.add_argument("path")
     i.set_defaults(run=info)
@@ -69,8 +116,8 @@ def main(argv=None) -> int:
     """Entry point; returns the exit status."""
     args = parser().parse_args(argv)
     try:
-        args.run(args)
+        status = args.run(args)
     except VolplotError as exc:
         print(f"volplot: {exc}", file=sys.stderr)
         return 2
-    return 0
+    return int(status or 0)

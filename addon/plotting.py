@@ -33,6 +33,21 @@ class Plot:
     clip_planes: tuple = ()
     clip_box: tuple | None = None
 
+    @classmethod
+    def from_object(cls, obj, scene=None) -> Plot:
+        """The Plot of a volplot volume already in a scene (built by a script, the UI or a
+        saved .blend): grid from its file, transfer function from its material, camera from
+        the scene. Clip planes live in the material and are not read back."""
+        info = obj.get(PROP_KEY) if obj.type == "VOLUME" else None
+        if info is None:
+            raise SceneError(f"{obj.name!r} is not a volplot volume; add one with volplot.plot")
+        from .vdb import read_vdb
+
+        meta = json.loads(info)
+        volume = read_vdb(meta["file"], meta["grid"])
+        tf, ud, _ = read_material(obj.data.materials[0])
+        return cls(volume, tf, read_camera(scene or obj.users_scene[0]), obj, ud)
+
     @property
     def scene(self):
         """The scene holding the plot."""

@@ -1,0 +1,56 @@
+"""The command line: demo, check (expression and saved .blend) and error exits."""
+
+import subprocess
+import sys
+
+import bpy
+import numpy as np
+import pytest
+from PIL import Image
+
+import volplot
+from volplot.plotting import Plot
+
+
+def run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "volplot", *args], capture_output=True,
+                          text=True, timeout=300, cwd=cwd)
+
+
+def test_demo_writes_the_figure(tmp_path):
+    out = tmp_path / "demo.png"
+    proc = run("demo", "--out", str(out), "--size", "48", "--voxels", "24", "--samples", "2")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert str(out) in proc.stdout
+    img = np.asarray(Image.open(out).convert("RGB"), float)
+    assert img.shape == (48, 48, 3)
+    assert img[20:28, 20:28].max() > 40 and img[0, 0].max() < 5  # the shape on black
+
+
+def test_check_an_expression_prints_the_comparison(tmp_path):
+    proc = run("check", "exp(-8*(x*x + y*y + z*z))", "--voxels", "24", "--size", "32",
+               "--save", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "rmse" in proc.stdout and (tmp_path / "density_diff.png").exists()
+    line = next(ln for ln in proc.stdout.splitlines() if ln.split()[:1] == ["rmse"])
+    rmse = float(line.split()[-1])
+    assert rmse < 1e-3
+
+
+def test_check_a_saved_blend(empty_scene, tmp_path):
+    p = volplot.plot("x*x + y*y + z*z", bounds=((-1, 1),) * 3, shape=(24, 24, 24),
+                     cmap="magma", opacity="sigmoid", resolution=(32, 32))
+    again = Plot.from_object(p.object)
+    assert again.unit_distance == pytest.approx(p.unit_distance, rel=1e-6)
+    np.testing.assert_array_equal(again.volume.data, p.volume.data)
+    blend = tmp_path / "plot.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    proc = run("check", str(blend))
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert "density: Cycles 'check' preset" in proc.stdout
+
+
+def test_errors_exit_2_with_one_line():
+    proc = run("check", "__import__('os').system('true')")
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("volplot: ") and "Traceback" not in proc.stderr
