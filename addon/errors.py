@@ -27,3 +27,7 @@ class SceneError(VolplotError, RuntimeError):
 
 class RenderError(VolplotError, RuntimeError):
     """A render that failed or produced no image."""
+
+
+class ReaderError(VolplotError, ValueError):
+    """A file that cannot be read as a volume: missing, unsupported, corrupt or ambiguous."""

@@ -284,7 +284,7 @@ def as_volume(source, bounds: Bounds | None = None, shape=None, **options) -> Vo
     return Volume.from_array(source, **options)
 
 
-_FILE_SUFFIXES = (".vdb", ".npy")
+from .readers import SUFFIXES as _FILE_SUFFIXES  # noqa: E402
 
 
 def _looks_like_path(source) -> bool:
@@ -294,22 +294,9 @@ def _looks_like_path(source) -> bool:
 
 
 def _load_file(path: Path, **options) -> Volume:
-    suffix = path.suffix.lower()
-    if not path.exists():
-        raise VolumeError(f"{path} does not exist")
-    if suffix == ".vdb":
-        from .vdb import read_vdb
+    from .readers import load
 
-        return read_vdb(path, **options)
-    if suffix == ".npy":
-        try:
-            arr = np.load(path, mmap_mode="r", allow_pickle=False)
-        except (ValueError, OSError) as exc:
-            raise VolumeError(f"{path} is not a readable .npy file ({exc})") from None
-        return Volume.from_array(arr, provenance={"source": "file", "file": str(path)},
-                                 **options)
-    raise VolumeError(f"{path}: cannot read {suffix or 'files without a suffix'} here; "
-                      f"supported: {', '.join(_FILE_SUFFIXES)}")
+    return load(path, **options)
 
 
 # ---------------------------------------------------------------------- helpers

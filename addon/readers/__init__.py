@@ -1,0 +1,105 @@
+"""Read the volume files scientists have: ``load(path, **options)`` and ``info(path)``.
+
+One module per file family (see docs/formats.md for the table); each returns Volumes indexed
+``[x, y, z]`` with spacing, origin and units from the file's own metadata, and provenance
+naming the file and reader. Every reader accepts ``spacing=``, ``origin=``, ``units=``,
+``name=``, ``nan=`` and ``labels=`` (which override the file) plus its own options. Reader
+libraries are imported on first use, so this package imports without any of them.
+
+>>> import volplot.readers as readers
+>>> vol = readers.load("ct/")                         # doctest: +SKIP  (DICOM series folder)
+>>> frames = readers.load("frames/*.nii.gz")          # doctest: +SKIP  (a time series, a list)
+>>> readers.info("cells.ome.tif")["spacing"]          # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import glob as _glob
+import importlib
+import os
+from pathlib import Path
+
+from ..errors import ReaderError
+
+_FAMILIES = {
+    ".npy": "numpy", ".npz": "numpy", ".raw": "raw", ".bin": "raw", ".vdb": "vdb",
+    ".vti": "vtk", ".vtk": "vtk", ".vtr": "vtk", ".vts": "vtk", ".vtu": "vtk",
+    ".nii": "nifti", ".nii.gz": "nifti", ".dcm": "dicom", ".tif": "tiff", ".tiff": "tiff",
+    ".nrrd": "nrrd", ".nhdr": "nrrd", ".mrc": "mrc", ".map": "mrc", ".ccp4": "mrc",
+    ".rec": "mrc", ".h5": "hdf5", ".hdf5": "hdf5", ".zarr": "zarr",
+}
+#: File name endings :func:`load` reads (folders: DICOM series, TIFF slices, .zarr).
+SUFFIXES = tuple(_FAMILIES)
+_FOLDERS = "folders: a DICOM series, numbered TIFF slices, a .zarr store"
+
+
+def load(path, **options):
+    """A Volume, or a list of Volumes for a glob pattern or 4-D (time series) data.
+
+    Glob matches are sorted naturally (``f2`` before ``f10``) and every frame of every
+    file is returned in that order.
+    """
+    if _is_pattern(path):
+        return [v for p in _matches(path) for v in _reader(p).load(p, **options)]
+    path = Path(path)
+    vols = _reader(path).load(path, **options)
+    return vols[0] if len(vols) == 1 else vols
+
+
+def info(path, **options) -> dict:
+    """What a file holds (shape [x, y, z], dtype, spacing, origin, units, arrays, value range
+    where the header has it) without reading its voxel data."""
+    if _is_pattern(path):
+        files = _matches(path)
+        return {**_reader(files[0]).info(files[0], **options), "pattern": str(path),
+                "files": [str(f) for f in files]}
+    path = Path(path)
+    return _reader(path).info(path, **options)
+
+
+def family(path) -> str:
+    """The reader module name for a path (folders by content)."""
+    path = Path(path)
+    name = path.name.lower()
+    if not path.exists():
+        raise ReaderError(f"{path} does not exist; volplot reads {', '.join(SUFFIXES)} and "
+                          f"{_FOLDERS}")
+    if path.is_dir():
+        if name.endswith(".zarr") or any((path / f).exists() for f in (".zgroup", ".zarray")):
+            return "zarr"
+        if any(p.suffix.lower() in (".tif", ".tiff") for p in path.iterdir()):
+            return "tiff"
+        return "dicom"
+    for suffix in sorted(_FAMILIES, key=len, reverse=True):
+        if name.endswith(suffix):
+            return _FAMILIES[suffix]
+    if _is_dicom(path):
+        return "dicom"
+    raise ReaderError(f"{path}: cannot read {path.suffix or 'files without a suffix'}; "
+                      f"volplot reads {', '.join(SUFFIXES)} and {_FOLDERS}")
+
+
+def _reader(path):
+    return importlib.import_module(f".{family(path)}", __name__)
+
+
+def _is_pattern(path) -> bool:
+    text = os.fspath(path)
+    return any(c in text for c in "*?[") and not os.path.exists(text)
+
+
+def _matches(pattern) -> list[Path]:
+    from ._common import natural_sorted
+
+    files = natural_sorted(_glob.glob(os.fspath(pattern)))
+    if not files:
+        raise ReaderError(f"no files match {pattern}")
+    return files
+
+
+def _is_dicom(path: Path) -> bool:
+    with open(path, "rb") as f:
+        return f.read(132)[128:] == b"DICM"
+
+
+__all__ = ["SUFFIXES", "family", "info", "load"]

@@ -1,0 +1,133 @@
+"""TIFF stacks through tifffile: multi-page files, OME-TIFF, ImageJ hyperstacks and folders
+of numbered 2-D slices.
+
+Axes: TIFF stores images ``[z, y, x]`` (pages of rows), so the data are transposed to
+``[x, y, z]``. The series' axis letters decide the rest: ``T`` is a time series (a list),
+``C`` (channels) and ``S`` (RGB samples) need ``channel=`` when longer than 1, a generic
+page axis (``Q``/``I``) is z, length-1 axes are dropped; 2-D images are refused.
+Spacing and units: OME-TIFF ``PhysicalSizeX/Y/Z`` with their units (OME's default µm);
+ImageJ files ``1/XResolution``, ``1/YResolution`` and the ``spacing`` entry (z) with
+``unit``; plain TIFF files carry no usable spacing (their resolution tags are display dpi),
+so spacing comes from the options (default 1). Origin is 0 unless given.
+
+A folder of slices is sorted naturally (``s2.tif`` before ``s10.tif``), slice i is z = i,
+all slices must be 2-D with one shape; x/y spacing comes from the first slice's metadata.
+Data are read into memory.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ReaderError
+from ._common import build, describe, frame_keys, natural_sorted, need, reading, reorient, unit_name
+
+
+def load(path, channel: int | None = None, **options) -> list:
+    """Volumes of a TIFF file or slice folder (one per time point)."""
+    tifffile = need("tifffile")
+    if path.is_dir():
+        files = _slices(path)
+        with reading(files[0], "TIFF"), tifffile.TiffFile(files[0]) as tif:
+            spacing, units, how = _spacing(tif)
+        data = _stack(files, tifffile)
+        prov = {"slices": [f.name for f in files], "spacing_from": how}
+        return [build(reorient(data, (2, 1, 0)), path, "tiff", spacing=spacing, units=units,
+                      provenance=prov, options=options)]
+    with reading(path, "TIFF"), tifffile.TiffFile(path) as tif:
+        series = tif.series[0]
+        axes, time, fixed = _layout(series.axes, series.shape, path, channel)
+        spacing, units, how = _spacing(tif)
+        data = series.asarray()
+    prov = {"axes": series.axes, "spacing_from": how}
+    return [build(reorient(data, axes, fixed={**fixed, **f}), path, "tiff", spacing=spacing,
+                  units=units, provenance={**prov, **({"frame": f[time]} if f else {})},
+                  options=options)
+            for f in frame_keys(series.shape, time)]
+
+
+def info(path, channel: int | None = None, **_) -> dict:
+    """Axes, shape, dtype and spacing from the TIFF tags and metadata (no pixels read)."""
+    tifffile = need("tifffile")
+    if path.is_dir():
+        files = _slices(path)
+        with reading(files[0], "TIFF"), tifffile.TiffFile(files[0]) as tif:
+            page = tif.pages[0]
+            spacing, units, how = _spacing(tif)
+            return describe(path, "tiff", (page.shape[1], page.shape[0], len(files)),
+                            page.dtype, spacing, (0.0, 0.0, 0.0), units, slices=len(files),
+                            spacing_from=how)
+    with reading(path, "TIFF"), tifffile.TiffFile(path) as tif:
+        series = tif.series[0]
+        axes, time, _ = _layout(series.axes, series.shape, path, channel)
+        spacing, units, how = _spacing(tif)
+        kind = "OME-TIFF" if tif.is_ome else "ImageJ" if tif.is_imagej else "TIFF"
+        return describe(path, "tiff", [series.shape[a] for a in axes], series.dtype, spacing,
+                        (0.0, 0.0, 0.0), units, axes=series.axes, kind=kind,
+                        frames=None if time is None else series.shape[time],
+                        spacing_from=how)
+
+
+def _layout(letters: str, shape, path, channel):
+    """Stored axes of x, y, z, the time axis and the fixed (dropped) axes."""
+    letters = letters.upper()
+    if "Z" not in letters:
+        generic = [i for i, c in enumerate(letters) if c in "QI" and shape[i] > 1]
+        if len(generic) == 1:
+            letters = letters[:generic[0]] + "Z" + letters[generic[0] + 1:]
+    keep = {c: letters.index(c) for c in "XYZT" if c in letters}
+    if not {"X", "Y", "Z"} <= set(keep):
+        raise ReaderError(f"{path}: a volume needs 3-D data, this file holds shape "
+                          f"{tuple(shape)} (axes {letters})")
+    fixed = {}
+    for i, c in enumerate(letters):
+        if i in keep.values():
+            continue
+        if shape[i] > 1 and c not in "CS":
+            raise ReaderError(f"{path}: cannot map TIFF axis {c} (axes {letters}, shape "
+                              f"{tuple(shape)}) onto x, y, z, t")
+        if shape[i] > 1 and channel is None:
+            raise ReaderError(f"{path} has {shape[i]} channels (axis {c}); choose one with "
+                              f"channel=0..{shape[i] - 1}")
+        fixed[i] = int(channel or 0) if shape[i] > 1 else 0
+    return (keep["X"], keep["Y"], keep["Z"]), keep.get("T"), fixed
+
+
+def _spacing(tif):
+    """(spacing, units, where from) of a TiffFile; spacing None when it has none."""
+    if tif.is_ome:
+        tifffile = need("tifffile")
+        pixels = tifffile.xml2dict(tif.ome_metadata)["OME"]["Image"]
+        pixels = (pixels[0] if isinstance(pixels, list) else pixels)["Pixels"]
+        sizes = tuple(float(pixels.get(f"PhysicalSize{c}", 1.0)) for c in "XYZ")
+        units = {unit_name(pixels.get(f"PhysicalSize{c}Unit", "µm")) for c in "XYZ"}
+        return sizes, units.pop() if len(units) == 1 else "", "OME PhysicalSize"
+    if tif.is_imagej:
+        meta = tif.imagej_metadata or {}
+        tags = tif.pages[0].tags
+        xy = [tags[t].value if t in tags else (1, 1) for t in ("XResolution", "YResolution")]
+        sizes = (xy[0][1] / xy[0][0], xy[1][1] / xy[1][0], float(meta.get("spacing", 1.0)))
+        return sizes, unit_name(meta.get("unit", "")), "ImageJ resolution and spacing"
+    return None, "", "none in file"
+
+
+def _slices(folder) -> list:
+    files = natural_sorted(p for p in folder.iterdir() if p.suffix.lower() in (".tif", ".tiff"))
+    if len(files) < 2:
+        raise ReaderError(f"{folder}: a slice folder needs at least 2 .tif files, found "
+                          f"{len(files)}")
+    return files
+
+
+def _stack(files, tifffile) -> np.ndarray:
+    slices = []
+    for f in files:
+        with reading(f, "TIFF"):
+            img = tifffile.imread(f)
+        img = np.squeeze(img)
+        if img.ndim != 2 or (slices and img.shape != slices[0].shape):
+            raise ReaderError(f"{f}: slice of shape {img.shape}, but {files[0].name} has "
+                              f"{slices[0].shape if slices else img.shape}; every slice must "
+                              "be one 2-D image of the same shape")
+        slices.append(img)
+    return np.stack(slices)

@@ -1,0 +1,128 @@
+"""Zarr v2 stores (``.zarr`` folders) and OME-Zarr images, read lazily slab by slab.
+
+OME-Zarr (a group with ``multiscales`` metadata): ``level=`` picks the resolution (default 0,
+full resolution). Axes come from the metadata's ``axes`` names (``t``, ``c``, ``z``, ``y``,
+``x``; without names, the last axes are taken as ``[.., z, y, x]``); spacing and origin from
+the ``scale`` and ``translation`` coordinate transformations (dataset level, then multiscale
+level), units from the space axes' ``unit``. A ``c`` axis with more than one channel needs
+``channel=``; a ``t`` axis gives a time series.
+
+Plain arrays: ``array=`` is the array's path inside a group (default: the only array with 3
+or more axes); ``order="zyx"`` (default) or any naming of the stored axes as for HDF5, with
+spacing from the attributes ``element_size_um``/``spacing``/``origin``/``units``.
+
+Either way the array is wrapped in a lazy ``[x, y, z]`` view that reads one x-slab at a time.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ReaderError
+from ._common import (
+    attr_geometry,
+    build,
+    describe,
+    frame_keys,
+    need,
+    need_3d,
+    parse_order,
+    reading,
+    reorient,
+    unit_name,
+)
+
+
+def load(path, array: str | None = None, order: str = "zyx", level: int = 0,
+         channel: int | None = None, **options) -> list:
+    """Volumes of one zarr array (one per frame), lazily read."""
+    arr, geo = _open(path, array, order, level, channel)
+    fixed, time = geo.pop("fixed"), geo.pop("time")
+    axes, prov = geo.pop("axes"), geo.pop("provenance")
+    keys = [{**fixed, **f} for f in frame_keys(arr.shape, time)]
+    return [build(reorient(arr, axes, fixed=k), path, "zarr", **geo,
+                  provenance={**prov, **({"frame": k[time]} if time is not None else {})},
+                  options=options) for k in keys]
+
+
+def info(path, array: str | None = None, order: str = "zyx", level: int = 0,
+         channel: int | None = None, **_) -> dict:
+    """Shape, dtype, geometry and the arrays in the store."""
+    arr, geo = _open(path, array, order, level, channel)
+    time = geo["time"]
+    return describe(path, "zarr", [arr.shape[a] for a in geo["axes"]], arr.dtype,
+                    geo["spacing"], geo["origin"], geo["units"], **geo["provenance"],
+                    frames=None if time is None else arr.shape[time])
+
+
+def _open(path, array, order, level, channel):
+    zarr = need("zarr")
+    with reading(path, "zarr"):
+        root = zarr.open(str(path), mode="r")
+    if isinstance(root, zarr.Array):
+        return root, _plain(root, path, "", order)
+    if "multiscales" in root.attrs and array is None:
+        return _ome(root, path, level, channel)
+    arrays = {}
+
+    def visit(name, obj):  # returning anything but None would stop the walk
+        if isinstance(obj, zarr.Array):
+            arrays[name] = obj.shape
+
+    root.visititems(visit)
+    volumes = [n for n, s in arrays.items() if len(s) >= 3]
+    if array is None and len(volumes) != 1:
+        raise ReaderError(f"{path}: choose an array with array=; it holds {arrays or 'none'}")
+    name = array if array is not None else volumes[0]
+    if name.strip("/") not in arrays:
+        raise ReaderError(f"{path} has no array {name!r}; it holds {arrays or 'none'}")
+    arr = root[name]
+    return arr, _plain(arr, path, name, order)
+
+
+def _plain(arr, path, name, order) -> dict:
+    need_3d(arr.shape, path, f" in array {name!r}" if name else "")
+    letters, time, axes = parse_order(order, arr.ndim, path)
+    with reading(path, "zarr"):
+        spacing, origin, units = attr_geometry(arr.attrs, letters, path)
+    return {"axes": axes, "time": time, "fixed": {}, "spacing": spacing, "origin": origin,
+            "units": units, "name": name.rsplit("/", 1)[-1] or None,
+            "provenance": {"array": name, "order": letters}}
+
+
+def _ome(root, path, level, channel):
+    with reading(path, "OME-Zarr"):
+        ms = root.attrs["multiscales"][0]
+        datasets = ms["datasets"]
+        if not 0 <= level < len(datasets):
+            raise ReaderError(f"{path}: level={level} does not exist; it has levels "
+                              f"0..{len(datasets) - 1}")
+        arr = root[datasets[level]["path"]]
+        names = [a["name"] if isinstance(a, dict) else a for a in ms.get("axes", [])]
+        names = [n.lower() for n in names] or list("tczyx"[-arr.ndim:])
+        scale, shift = np.ones(arr.ndim), np.zeros(arr.ndim)
+        for transforms in (datasets[level].get("coordinateTransformations", []),
+                           ms.get("coordinateTransformations", [])):
+            for tr in transforms:
+                if tr["type"] == "scale":
+                    scale, shift = scale * np.asarray(tr["scale"]), shift * np.asarray(tr["scale"])
+                elif tr["type"] == "translation":
+                    shift = shift + np.asarray(tr["translation"])
+    if not {"x", "y", "z"} <= set(names):
+        raise ReaderError(f"{path}: a volume needs z, y and x axes, this image has axes "
+                          f"{names} with shape {arr.shape}")
+    fixed = {}
+    if "c" in names:
+        c, n = names.index("c"), arr.shape[names.index("c")]
+        if channel is None and n > 1:
+            raise ReaderError(f"{path} has {n} channels; choose one with channel=0..{n - 1}")
+        fixed[c] = int(channel or 0)
+    axes = tuple(names.index(c) for c in "xyz")
+    units = {unit_name(a.get("unit", "")) for a in ms.get("axes", [])
+             if isinstance(a, dict) and a.get("type") == "space"}
+    return arr, {"axes": axes, "time": names.index("t") if "t" in names else None,
+                 "fixed": fixed, "spacing": tuple(float(scale[a]) for a in axes),
+                 "origin": tuple(float(shift[a]) for a in axes),
+                 "units": units.pop() if len(units) == 1 else "", "name": ms.get("name"),
+                 "provenance": {"array": datasets[level]["path"], "level": level,
+                                "axes": names, "ome": ms.get("version", "")}}
