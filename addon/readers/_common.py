@@ -22,7 +22,7 @@ LIBRARIES = {
     "tifffile": ("tifffile", "2026.3.3"),
 }
 #: Options every reader accepts; they override what the file says.
-GENERAL_OPTIONS = ("spacing", "origin", "units", "name", "nan", "labels")
+GENERAL_OPTIONS = ("spacing", "origin", "units", "name", "nan", "labels", "background")
 
 _UNITS = {
     "µm": ("um", "µm", "\u03bcm", "micron", "microns", "micrometer", "micrometre", "\\u00b5m"),
@@ -250,9 +250,10 @@ def _expand(key) -> tuple:
 
 def build(data, path, reader: str, *, spacing=None, origin=None, units: str = "",
           name: str | None = None, provenance: dict | None = None, fields: dict | None = None,
-          options: dict | None = None) -> Volume:
+          options: dict | None = None, background: float = 0.0) -> Volume:
     """The Volume of one ``[x, y, z]`` array from a file: user ``options`` (spacing, origin,
-    units, name, nan, labels) override the file's own values, which provenance keeps."""
+    units, name, nan, labels, background) override the file's own values, which provenance
+    keeps."""
     opts = dict(options or {})
     unknown = sorted(set(opts) - set(GENERAL_OPTIONS))
     if unknown:
@@ -272,7 +273,8 @@ def build(data, path, reader: str, *, spacing=None, origin=None, units: str = ""
         vol = Volume.from_array(
             data, spacing=spacing, origin=geometry["origin"] or (0.0, 0.0, 0.0),
             name=opts.get("name") or name or "density", units=geometry["units"] or "",
-            nan=opts.get("nan"), labels=bool(opts.get("labels", False)), provenance=prov)
+            nan=opts.get("nan"), labels=bool(opts.get("labels", False)), provenance=prov,
+            background=opts["background"] if opts.get("background") is not None else background)
         for field_name, values in (fields or {}).items():
             vol = vol.with_field(field_name, values)
     return vol

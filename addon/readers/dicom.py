@@ -42,9 +42,10 @@ def load(path, series: str | None = None, oblique: str = "refuse", **options) ->
     stack = np.stack(planes)  # [z, y, x]
     prov = {**notes, **_describe_series(ds0, len(slices)),
             "value_units": _value_units(ds0) if rescaled else ""}
+    air = -1000.0 if prov["value_units"] == "HU" else 0.0  # CT: the field outside is air
     return [build(reorient(stack, [2 - a for a in axes], flips), path, "dicom",
                   spacing=spacing, origin=origin, units="mm", provenance=prov,
-                  options=options)]
+                  options=options, background=air)]
 
 
 def info(path, series: str | None = None, oblique: str = "refuse", **_) -> dict:

@@ -58,6 +58,7 @@ def test_series_sorted_by_position_and_rescaled_to_hu(tmp_path):
     assert v.shape == (COLS, ROWS, 4) and v.data.dtype == np.float32
     assert v.spacing == pytest.approx((0.5, 0.7, 1.1)) and v.origin == (1, 2, 3)
     assert v.units == "mm" and v.provenance["value_units"] == "HU"
+    assert v.background == -1000  # air outside the scan, transparent in CT presets
     assert v.data[MARK] == 1100 - 1024 and v.data[0, 0, 0] == -1024
     np.testing.assert_allclose(v.index_to_world(np.argwhere(v.array() == 76)[0]),
                                (3.0, 2.7, 5.2))
