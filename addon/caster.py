@@ -47,10 +47,10 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from .errors import VolplotError
+from .transfer import ALPHA_MAX
 
 MODES = ("emission_absorption", "lit", "mip", "average")
 #: Largest opacity used before taking −ln(1 − α): keeps σ finite (27.6 per unit distance).
-ALPHA_MAX = 1.0 - 1e-12
 _BLOCK = 8  # edge of an empty-space-skipping block, in cells
 _PREINT_TABLE = 256  # pre-integration table size per axis
 _PREINT_SUB = 64  # sub-steps per segment when building the table

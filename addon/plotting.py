@@ -16,9 +16,20 @@ import numpy as np
 from .camera import Camera
 from .cycles import RenderResult, render
 from .errors import SceneError, VolplotError
-from .scene import PROP_KEY, add_to_scene, new_scene, read_camera, read_material, set_camera
+from .scene import (
+    PROP_KEY,
+    add_key_light,
+    add_to_scene,
+    new_scene,
+    read_camera,
+    read_material,
+    set_camera,
+)
 from .transfer import TransferFunction
 from .volume import Volume, as_volume
+
+#: Scattering events Cycles follows in lit figures.
+LIT_BOUNCES = 4
 
 
 @dataclass
@@ -32,6 +43,7 @@ class Plot:
     unit_distance: float
     clip_planes: tuple = ()
     clip_box: tuple | None = None
+    mode: str = "emission"
 
     @classmethod
     def from_object(cls, obj, scene=None) -> Plot:
@@ -57,6 +69,8 @@ class Plot:
                **changes) -> RenderResult:
         """Render with Cycles; ``path`` (PNG, EXR or TIFF) is written atomically."""
         paths = [path] if path else []
+        if self.mode == "lit":
+            changes.setdefault("volume_bounces", LIT_BOUNCES)
         return render(preset, scene=self.scene, resolution=resolution, samples=samples,
                       paths=paths, **changes)
 
@@ -85,12 +99,15 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
          opacity="linear", clim=None, unit_distance=None, view: str = "iso",
          projection: str = "PERSP", resolution=(512, 512), margin: float = 0.05,
          clip_planes=(), clip_box=None, name: str | None = None, scene=None,
-         empty: bool = False, **volume_options) -> Plot:
+         empty: bool = False, mode: str = "emission", light=(-1.0, -0.5, -1.0),
+         **volume_options) -> Plot:
     """Plot an array, expression, callable, Volume or file in the current Blender scene.
 
     ``cmap``, ``opacity`` and ``clim`` (value range, default robust percentiles) build the
     transfer function; ``bounds``/``shape`` sample expressions and callables. ``empty=True``
-    starts from an empty scene. A failed call leaves the scene as it was.
+    starts from an empty scene. ``mode="lit"`` makes a shaded figure instead of the
+    integral plot: the volume scatters (albedo from the colormap, same σ) the light of a sun
+    shining along ``light`` and of the background. A failed call leaves the scene as it was.
     """
     if empty:
         new_scene()
@@ -103,13 +120,15 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
     before = set(bpy.data.objects)
     try:
         obj = add_to_scene(volume, tf, name=name, scene=scene, unit_distance=ud,
-                           clip_planes=clip_planes, clip_box=clip_box)
+                           clip_planes=clip_planes, clip_box=clip_box, mode=mode)
         set_camera(camera, scene)
+        if mode == "lit":
+            add_key_light(light, scene=scene)
     except VolplotError:
         for obj in set(bpy.data.objects) - before:
             bpy.data.objects.remove(obj)
         raise
-    return Plot(volume, tf, camera, obj, ud, tuple(clip_planes), clip_box)
+    return Plot(volume, tf, camera, obj, ud, tuple(clip_planes), clip_box, mode)
 
 
 def frame_object(obj, view: str = "iso", projection: str = "PERSP", scene=None,

@@ -25,6 +25,7 @@ class RenderSettings:
     filter_width: float
     biased: bool = True
     step_rate: float = 1.0
+    volume_bounces: int = 0  # scattering events (lit figures); plots need none
     resolution: tuple[int, int] | None = None
     threads: int | None = None  # None: all cores
     seed: int = 0

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 import warnings
 from pathlib import Path
@@ -20,13 +19,12 @@ import numpy as np
 
 from . import compat
 from .errors import SceneError
+from .material import FRAMES, material_spec
 from .render_settings import RenderSettings, preset
 from .vdb import write_vdb
 from .version import __version__
 from .volume import Volume
 
-#: Opacity is clamped below 1 so that σ = −ln(1 − α)/d stays finite.
-ALPHA_MAX = 1.0 - 1e-6
 PROP_KEY = "volplot"
 
 
@@ -62,179 +60,12 @@ def grid_file(volume: Volume, folder: Path | None = None) -> Path:
 
 
 # ------------------------------------------------------------------ node trees
-def _math(name, op, label, loc, frame, **inputs):
-    """A Math node description."""
-    return dict(name=name, type="ShaderNodeMath", label=label, loc=loc, frame=frame,
-                props={"operation": op}, inputs=inputs)
-
-
-def _scale_nodes(tf) -> tuple[list, list, tuple]:
-    """Nodes applying the TF's scale to the grid value: (nodes, links, output socket)."""
-    if tf.scale == "log":  # values ≤ 0 fall below the range, as in TransferFunction
-        return [_math("scale.floor", "MAXIMUM", "s ≥ 1e-30", (-1100, 200), "classify",
-                      **{"1": 1e-30}),
-                _math("scale.log", "LOGARITHM", "log10 s", (-1000, 200), "classify",
-                      **{"1": 10.0})], [
-            ("attribute", "Fac", "scale.floor", 0), ("scale.floor", 0, "scale.log", 0)], (
-            "scale.log", 0)
-    if tf.scale == "symlog":
-        c = float(tf.linthresh)
-        nodes = [
-            _math("scale.abs", "ABSOLUTE", "|s|", (-1100, 300), "classify"),
-            _math("scale.symlog", "DIVIDE", f"|s| / {c:g} (linthresh)", (-1000, 300),
-                  "classify", **{"1": c}),
-            _math("scale.plus1", "ADD", "1 + |s|/c", (-900, 300), "classify", **{"1": 1.0}),
-            _math("scale.log", "LOGARITHM", "log10", (-800, 300), "classify", **{"1": 10.0}),
-            _math("scale.sign", "SIGN", "sign s", (-900, 400), "classify"),
-            _math("scale.out", "MULTIPLY", "symlog s", (-700, 300), "classify"),
-        ]
-        links = [("attribute", "Fac", "scale.abs", 0), ("scale.abs", 0, "scale.symlog", 0),
-                 ("scale.symlog", 0, "scale.plus1", 0), ("scale.plus1", 0, "scale.log", 0),
-                 ("attribute", "Fac", "scale.sign", 0), ("scale.log", 0, "scale.out", 0),
-                 ("scale.sign", 0, "scale.out", 1)]
-        return nodes, links, ("scale.out", 0)
-    return [], [], ("attribute", "Fac")
-
-
-def _nodes_spec(tf, grid: str, unit_distance: float, clip_planes, clip_box,
-                domain_box=None) -> tuple[list, list]:
-    """The material as data: (nodes, links). Each node: name, type, label, location, frame,
-    inputs {socket: value}, props {attr: value}."""
-    f0, f1 = (float(v) for v in tf._forward(np.array([tf.vmin, tf.vmax], float)))
-    nodes, links, value = _scale_nodes(tf)
-    nodes += [
-        dict(name="attribute", type="ShaderNodeAttribute", label=f"Grid '{grid}'",
-             loc=(-1300, 0), frame="sample", props={"attribute_type": "GEOMETRY",
-                                                    "attribute_name": grid}),
-        dict(name="normalize", type="ShaderNodeMapRange",
-             label=f"Data range {tf.vmin:g}…{tf.vmax:g} → 0…1", loc=(-600, 0),
-             frame="classify", inputs={1: f0, 2: f1, 3: 0.0, 4: 1.0},
-             props={"clamp": True, "interpolation_type": "LINEAR", "data_type": "FLOAT"}),
-        dict(name="color_ramp", type="ShaderNodeValToRGB", label="Colour c(t)",
-             loc=(-400, 150), frame="classify"),
-        dict(name="opacity_ramp", type="ShaderNodeValToRGB", label="Opacity α(t)",
-             loc=(-400, -150), frame="classify"),
-        _math("alpha_max", "MINIMUM", "α ≤ 1 − 1e-6", (-100, -150), "extinction",
-              **{"1": ALPHA_MAX}),
-        _math("transmit", "SUBTRACT", "1 − α", (80, -150), "extinction", **{"0": 1.0}),
-        _math("log", "LOGARITHM", "ln(1 − α)", (260, -150), "extinction", **{"1": math.e}),
-        _math("sigma", "MULTIPLY", "σ = −ln(1 − α) / unit distance", (440, -150),
-              "extinction", **{"1": -1.0 / unit_distance}),
-        dict(name="absorption", type="ShaderNodeVolumeAbsorption", label="Absorption σ",
-             loc=(900, -150), frame="medium", inputs={"Color": (0.0, 0.0, 0.0, 1.0)}),
-        dict(name="emission", type="ShaderNodeEmission", label="Emission c·σ",
-             loc=(900, 100), frame="medium"),
-        dict(name="add", type="ShaderNodeAddShader", label="Emission + absorption",
-             loc=(1100, 0), frame="medium"),
-        dict(name="output", type="ShaderNodeOutputMaterial", label="Output", loc=(1300, 0)),
-    ]
-    links += [
-        (*value, "normalize", 0),
-        ("normalize", 0, "color_ramp", 0),
-        ("normalize", 0, "opacity_ramp", 0),
-        ("color_ramp", "Color", "emission", "Color"),
-        ("absorption", 0, "add", 0),
-        ("emission", 0, "add", 1),
-        ("add", 0, "output", "Volume"),
-        ("alpha_max", 0, "transmit", 1),
-        ("transmit", 0, "log", 0),
-        ("log", 0, "sigma", 0),
-    ]
-    alpha = ("opacity_ramp", "Alpha")
-    if tf.outside == "transparent":
-        nodes += [
-            dict(name="unclamped", type="ShaderNodeMapRange", label="t unclamped",
-                 loc=(-600, -300), frame="classify", inputs={1: f0, 2: f1, 3: 0.0, 4: 1.0},
-                 props={"clamp": False, "interpolation_type": "LINEAR", "data_type": "FLOAT"}),
-            _math("outside.below", "LESS_THAN", "t < 0", (-400, -350), "classify",
-                  **{"1": 0.0}),
-            _math("outside.above", "GREATER_THAN", "t > 1", (-400, -450), "classify",
-                  **{"1": 1.0}),
-            _math("outside", "MAXIMUM", "outside the range", (-250, -400), "classify"),
-            _math("outside.keep", "SUBTRACT", "inside", (-100, -400), "classify",
-                  **{"0": 1.0}),
-            _math("outside.alpha", "MULTIPLY", "α, 0 outside the range", (-100, -250),
-                  "classify"),
-        ]
-        links += [(*value, "unclamped", 0), ("unclamped", 0, "outside.below", 0),
-                  ("unclamped", 0, "outside.above", 0), ("outside.below", 0, "outside", 0),
-                  ("outside.above", 0, "outside", 1), ("outside", 0, "outside.keep", 1),
-                  (*alpha, "outside.alpha", 0), ("outside.keep", 0, "outside.alpha", 1)]
-        alpha = ("outside.alpha", 0)
-    links.append((*alpha, "alpha_max", 0))
-    sigma_out = ("sigma", 0)
-    clips = _clip_nodes(clip_planes, clip_box, domain_box)
-    if clips:
-        mask_nodes, mask_links, mask_out = clips
-        nodes += mask_nodes
-        links += mask_links
-        nodes.append(_math("clipped", "MULTIPLY", "σ × inside", (660, -150), "clip"))
-        links += [(*sigma_out, "clipped", 0), (*mask_out, "clipped", 1)]
-        sigma_out = ("clipped", 0)
-    links += [(*sigma_out, "absorption", "Density"), (*sigma_out, "emission", "Strength")]
-    return nodes, links
-
-
-def _clip_nodes(clip_planes, clip_box, domain_box=None):
-    """Inside test on object coordinates: product of (n·(p − p0) ≥ 0) and the box tests."""
-    tests = []
-    for i, (point, normal) in enumerate(clip_planes or ()):
-        n = np.asarray(normal, float)
-        n = n / np.linalg.norm(n)
-        offset = float(np.dot(n, np.asarray(point, float)))
-        tests.append((f"plane{i}", tuple(n), offset))
-    for key, box in (("box", clip_box), ("domain", domain_box)):
-        if box is None:
-            continue
-        lo, hi = (np.asarray(v, float) for v in box)
-        for axis in range(3):
-            e = np.zeros(3)
-            e[axis] = 1.0
-            tests.append((f"{key}{axis}lo", tuple(e), float(lo[axis])))
-            tests.append((f"{key}{axis}hi", tuple(-e), float(-hi[axis])))
-    if not tests:
-        return None
-    nodes = [dict(name="coords", type="ShaderNodeTexCoord", label="Object coordinates",
-                  loc=(-1200, -500), frame="clip")]
-    links = []
-    prev = None
-    for k, (name, normal, offset) in enumerate(tests):
-        y = -500 - 160 * k
-        nodes += [
-            dict(name=f"{name}.dot", type="ShaderNodeVectorMath", label=f"n·p, n={normal}",
-                 loc=(-1000, y), frame="clip", props={"operation": "DOT_PRODUCT"},
-                 inputs={1: normal}),
-            dict(name=f"{name}.test", type="ShaderNodeMath", label=f"n·p ≥ {offset:g}",
-                 loc=(-800, y), frame="clip", props={"operation": "GREATER_THAN"},
-                 inputs={1: offset}),
-        ]
-        links += [("coords", "Object", f"{name}.dot", 0),
-                  (f"{name}.dot", "Value", f"{name}.test", 0)]
-        if prev is None:
-            prev = (f"{name}.test", 0)
-        else:
-            nodes.append(dict(name=f"{name}.and", type="ShaderNodeMath", label="and",
-                              loc=(-600, y), frame="clip", props={"operation": "MULTIPLY"}))
-            links += [(*prev, f"{name}.and", 0), (f"{name}.test", 0, f"{name}.and", 1)]
-            prev = (f"{name}.and", 0)
-    return nodes, links, prev
-
-
-_FRAMES = {
-    "sample": "1 Sample the grid",
-    "classify": "2 Classify: transfer function",
-    "extinction": "3 Extinction from opacity",
-    "clip": "Clipping (inside test)",
-    "medium": "4 Emission–absorption medium",
-}
-
-
 def build_tree(tree, nodes: list, links: list) -> None:
     """Replace a node tree's contents with a declarative description."""
     tree.nodes.clear()
     frames = {}
     made = {}
-    for key, label in _FRAMES.items():
+    for key, label in FRAMES.items():
         if any(n.get("frame") == key for n in nodes):
             frame = tree.nodes.new("NodeFrame")
             frame.name = f"volplot.frame.{key}"
@@ -279,7 +110,7 @@ def _read_ramp(node, channels: int):
 
 
 def build_material(tf, grid: str, unit_distance: float, material=None, clip_planes=(),
-                   clip_box=None, domain_box=None):
+                   clip_box=None, domain_box=None, mode: str = "emission"):
     """The emission–absorption material for a TransferFunction (created or rebuilt in place).
 
     ``domain_box`` (world min and max corners) limits the medium to where the field is
@@ -287,11 +118,10 @@ def build_material(tf, grid: str, unit_distance: float, material=None, clip_plan
     """
     from .ramp_fit import MAX_STOPS
 
-    if unit_distance <= 0 or not np.isfinite(unit_distance):
-        raise SceneError(f"unit distance must be positive, got {unit_distance}")
     mat = material or compat.new_material(f"volplot {grid}")
     compat.material_volume_settings(mat)
-    nodes, links = _nodes_spec(tf, grid, unit_distance, clip_planes, clip_box, domain_box)
+    nodes, links = material_spec(tf, grid, unit_distance, clip_planes, clip_box, domain_box,
+                                 mode)
     build_tree(mat.node_tree, nodes, links)
     spec = tf.to_ramps(MAX_STOPS)
     t = mat.node_tree.nodes
@@ -342,7 +172,7 @@ def read_material(material):
 
 # ------------------------------------------------------------------ objects
 def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_distance=None,
-                 clip_planes=(), clip_box=None, folder=None):
+                 clip_planes=(), clip_box=None, folder=None, mode: str = "emission"):
     """Add (or update in place) a Volume object rendered through a TransferFunction.
 
     The .vdb is written once per content (hashed). The object has an identity transform
@@ -369,7 +199,7 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
         raise SceneError(f"{path} has grids {sorted(grids)}, not {volume.name!r}")
     mat = data.materials[0] if len(data.materials) else None
     mat = build_material(tf, volume.name, ud, mat, clip_planes, clip_box,
-                         _domain_box(volume, tf))
+                         _domain_box(volume, tf), mode)
     if not len(data.materials):
         data.materials.append(mat)
     if obj is None:
@@ -407,6 +237,22 @@ def check_grid_binding(obj) -> None:
             if node.bl_idname == "ShaderNodeAttribute" and node.attribute_name not in names:
                 raise SceneError(f"material {mat.name!r} reads grid {node.attribute_name!r} but "
                                  f"{obj.name!r} has {sorted(names)}; fix the Attribute node name")
+
+
+def add_key_light(direction=(-1.0, -0.5, -1.0), strength: float = 3.0, scene=None,
+                  name: str = "volplot key light"):
+    """A sun lamp shining along ``direction`` (world), created or updated, for lit plots."""
+    from mathutils import Vector
+
+    scene = scene or bpy.context.scene
+    obj = bpy.data.objects.get(name)
+    if obj is None:
+        obj = bpy.data.objects.new(name, bpy.data.lights.new(name, "SUN"))
+        scene.collection.objects.link(obj)
+    obj.data.energy = float(strength)
+    obj.rotation_mode = "QUATERNION"
+    obj.rotation_quaternion = Vector(direction).normalized().to_track_quat("-Z", "Y")
+    return obj
 
 
 # ------------------------------------------------------------------ camera
@@ -478,7 +324,7 @@ def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings
     c.pixel_filter_type = settings.pixel_filter
     c.filter_width = settings.filter_width
     c.film_exposure = 1.0  # a multiplier (the view exposure, in stops, is 0)
-    c.volume_bounces = 0  # emission–absorption: nothing scatters
+    c.volume_bounces = settings.volume_bounces  # 0 for emission–absorption plots
     c.transparent_max_bounces = 1024  # volume bounds count as transparent surfaces
     compat.set_volume_integration(c, settings.biased, settings.step_rate)
     scene.view_settings.view_transform = "Standard"

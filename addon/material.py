@@ -1,0 +1,219 @@
+"""The volplot material as data: nodes and links, built from a TransferFunction.
+
+No bpy here: ``material_spec`` describes the node tree (scene.build_tree turns it into
+nodes), so the recipe can be read and tested on its own. The model, per design.md:
+grid value s → t = (s − vmin)/(vmax − vmin) → Color Ramp c(t) and opacity ramp α(t) →
+σ = −ln(1 − α)/unit_distance, then
+
+* ``mode="emission"`` (the plot): Volume Absorption (colour black, density σ) + Emission
+  (colour c, strength σ) — exactly the emission–absorption integral;
+* ``mode="lit"`` (a shaded figure, not an integral plot): Volume Scatter (colour c,
+  density σ) + Volume Absorption (colour c, density σ), i.e. extinction σ with albedo c.
+
+>>> from volplot.transfer import TransferFunction
+>>> nodes, links = material_spec(TransferFunction.from_colormap("gray", vmin=0, vmax=1),
+...                              "density", unit_distance=0.1)
+>>> sorted(n["name"] for n in nodes)[:3]
+['absorption', 'add', 'alpha_max']
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import SceneError
+from .transfer import ALPHA_MAX
+
+MODES = ("emission", "lit")
+
+def _math(name, op, label, loc, frame, **inputs):
+    """A Math node description."""
+    return dict(name=name, type="ShaderNodeMath", label=label, loc=loc, frame=frame,
+                props={"operation": op}, inputs=inputs)
+
+
+def _scale_nodes(tf) -> tuple[list, list, tuple]:
+    """Nodes applying the TF's scale to the grid value: (nodes, links, output socket)."""
+    if tf.scale == "log":  # values ≤ 0 fall below the range, as in TransferFunction
+        return [_math("scale.floor", "MAXIMUM", "s ≥ 1e-30", (-1100, 200), "classify",
+                      **{"1": 1e-30}),
+                _math("scale.log", "LOGARITHM", "log10 s", (-1000, 200), "classify",
+                      **{"1": 10.0})], [
+            ("attribute", "Fac", "scale.floor", 0), ("scale.floor", 0, "scale.log", 0)], (
+            "scale.log", 0)
+    if tf.scale == "symlog":
+        c = float(tf.linthresh)
+        nodes = [
+            _math("scale.abs", "ABSOLUTE", "|s|", (-1100, 300), "classify"),
+            _math("scale.symlog", "DIVIDE", f"|s| / {c:g} (linthresh)", (-1000, 300),
+                  "classify", **{"1": c}),
+            _math("scale.plus1", "ADD", "1 + |s|/c", (-900, 300), "classify", **{"1": 1.0}),
+            _math("scale.log", "LOGARITHM", "log10", (-800, 300), "classify", **{"1": 10.0}),
+            _math("scale.sign", "SIGN", "sign s", (-900, 400), "classify"),
+            _math("scale.out", "MULTIPLY", "symlog s", (-700, 300), "classify"),
+        ]
+        links = [("attribute", "Fac", "scale.abs", 0), ("scale.abs", 0, "scale.symlog", 0),
+                 ("scale.symlog", 0, "scale.plus1", 0), ("scale.plus1", 0, "scale.log", 0),
+                 ("attribute", "Fac", "scale.sign", 0), ("scale.log", 0, "scale.out", 0),
+                 ("scale.sign", 0, "scale.out", 1)]
+        return nodes, links, ("scale.out", 0)
+    return [], [], ("attribute", "Fac")
+
+
+def material_spec(tf, grid: str, unit_distance: float, clip_planes=(), clip_box=None,
+                  domain_box=None, mode: str = "emission") -> tuple[list, list]:
+    """The material as ``(nodes, links)``. Each node: name, type, label, loc, frame,
+    inputs {socket: value}, props {attr: value}; each link: (node, output, node, input)."""
+    if mode not in MODES:
+        raise SceneError(f"material mode {mode!r} is not one of {MODES}")
+    if not unit_distance > 0 or not np.isfinite(unit_distance):
+        raise SceneError(f"unit distance must be positive, got {unit_distance}")
+    f0, f1 = (float(v) for v in tf._forward(np.array([tf.vmin, tf.vmax], float)))
+    nodes, links, value = _scale_nodes(tf)
+    nodes += [
+        dict(name="attribute", type="ShaderNodeAttribute", label=f"Grid '{grid}'",
+             loc=(-1300, 0), frame="sample", props={"attribute_type": "GEOMETRY",
+                                                    "attribute_name": grid}),
+        dict(name="normalize", type="ShaderNodeMapRange",
+             label=f"Data range {tf.vmin:g}…{tf.vmax:g} → 0…1", loc=(-600, 0),
+             frame="classify", inputs={1: f0, 2: f1, 3: 0.0, 4: 1.0},
+             props={"clamp": True, "interpolation_type": "LINEAR", "data_type": "FLOAT"}),
+        dict(name="color_ramp", type="ShaderNodeValToRGB", label="Colour c(t)",
+             loc=(-400, 150), frame="classify"),
+        dict(name="opacity_ramp", type="ShaderNodeValToRGB", label="Opacity α(t)",
+             loc=(-400, -150), frame="classify"),
+        _math("alpha_max", "MINIMUM", "α ≤ 1 − 1e-6", (-100, -150), "extinction",
+              **{"1": ALPHA_MAX}),
+        _math("transmit", "SUBTRACT", "1 − α", (80, -150), "extinction", **{"0": 1.0}),
+        _math("log", "LOGARITHM", "ln(1 − α)", (260, -150), "extinction", **{"1": math.e}),
+        _math("sigma", "MULTIPLY", "σ = −ln(1 − α) / unit distance", (440, -150),
+              "extinction", **{"1": -1.0 / unit_distance}),
+        *_medium_nodes(mode),
+        dict(name="output", type="ShaderNodeOutputMaterial", label="Output", loc=(1300, 0)),
+    ]
+    light = "emission" if mode == "emission" else "scatter"
+    links += [
+        (*value, "normalize", 0),
+        ("normalize", 0, "color_ramp", 0),
+        ("normalize", 0, "opacity_ramp", 0),
+        ("color_ramp", "Color", light, "Color"),
+        ("absorption", 0, "add", 0),
+        (light, 0, "add", 1),
+        ("add", 0, "output", "Volume"),
+        ("alpha_max", 0, "transmit", 1),
+        ("transmit", 0, "log", 0),
+        ("log", 0, "sigma", 0),
+    ]
+    alpha = ("opacity_ramp", "Alpha")
+    if tf.outside == "transparent":
+        nodes += [
+            dict(name="unclamped", type="ShaderNodeMapRange", label="t unclamped",
+                 loc=(-600, -300), frame="classify", inputs={1: f0, 2: f1, 3: 0.0, 4: 1.0},
+                 props={"clamp": False, "interpolation_type": "LINEAR", "data_type": "FLOAT"}),
+            _math("outside.below", "LESS_THAN", "t < 0", (-400, -350), "classify",
+                  **{"1": 0.0}),
+            _math("outside.above", "GREATER_THAN", "t > 1", (-400, -450), "classify",
+                  **{"1": 1.0}),
+            _math("outside", "MAXIMUM", "outside the range", (-250, -400), "classify"),
+            _math("outside.keep", "SUBTRACT", "inside", (-100, -400), "classify",
+                  **{"0": 1.0}),
+            _math("outside.alpha", "MULTIPLY", "α, 0 outside the range", (-100, -250),
+                  "classify"),
+        ]
+        links += [(*value, "unclamped", 0), ("unclamped", 0, "outside.below", 0),
+                  ("unclamped", 0, "outside.above", 0), ("outside.below", 0, "outside", 0),
+                  ("outside.above", 0, "outside", 1), ("outside", 0, "outside.keep", 1),
+                  (*alpha, "outside.alpha", 0), ("outside.keep", 0, "outside.alpha", 1)]
+        alpha = ("outside.alpha", 0)
+    links.append((*alpha, "alpha_max", 0))
+    sigma_out = ("sigma", 0)
+    clips = _clip_nodes(clip_planes, clip_box, domain_box)
+    if clips:
+        mask_nodes, mask_links, mask_out = clips
+        nodes += mask_nodes
+        links += mask_links
+        nodes.append(_math("clipped", "MULTIPLY", "σ × inside", (660, -150), "clip"))
+        links += [(*sigma_out, "clipped", 0), (*mask_out, "clipped", 1)]
+        sigma_out = ("clipped", 0)
+    links.append((*sigma_out, "absorption", "Density"))
+    links.append((*sigma_out, light, "Strength" if mode == "emission" else "Density"))
+    if mode == "lit":
+        links.append(("color_ramp", "Color", "absorption", "Color"))
+    return nodes, links
+
+
+def _medium_nodes(mode: str) -> list:
+    """Emission + black absorption (the integral), or scatter + absorption (lit)."""
+    if mode == "emission":
+        return [
+            dict(name="absorption", type="ShaderNodeVolumeAbsorption", label="Absorption σ",
+                 loc=(900, -150), frame="medium", inputs={"Color": (0.0, 0.0, 0.0, 1.0)}),
+            dict(name="emission", type="ShaderNodeEmission", label="Emission c·σ",
+                 loc=(900, 100), frame="medium"),
+            dict(name="add", type="ShaderNodeAddShader", label="Emission + absorption",
+                 loc=(1100, 0), frame="medium"),
+        ]
+    return [
+        dict(name="absorption", type="ShaderNodeVolumeAbsorption",
+             label="Absorption σ·(1 − c)", loc=(900, -150), frame="medium"),
+        dict(name="scatter", type="ShaderNodeVolumeScatter", label="Scatter σ·c (albedo c)",
+             loc=(900, 100), frame="medium"),
+        dict(name="add", type="ShaderNodeAddShader", label="Scatter + absorption: extinction σ",
+             loc=(1100, 0), frame="medium"),
+    ]
+
+
+def _clip_nodes(clip_planes, clip_box, domain_box=None):
+    """Inside test on object coordinates: product of (n·(p − p0) ≥ 0) and the box tests."""
+    tests = []
+    for i, (point, normal) in enumerate(clip_planes or ()):
+        n = np.asarray(normal, float)
+        n = n / np.linalg.norm(n)
+        offset = float(np.dot(n, np.asarray(point, float)))
+        tests.append((f"plane{i}", tuple(n), offset))
+    for key, box in (("box", clip_box), ("domain", domain_box)):
+        if box is None:
+            continue
+        lo, hi = (np.asarray(v, float) for v in box)
+        for axis in range(3):
+            e = np.zeros(3)
+            e[axis] = 1.0
+            tests.append((f"{key}{axis}lo", tuple(e), float(lo[axis])))
+            tests.append((f"{key}{axis}hi", tuple(-e), float(-hi[axis])))
+    if not tests:
+        return None
+    nodes = [dict(name="coords", type="ShaderNodeTexCoord", label="Object coordinates",
+                  loc=(-1200, -500), frame="clip")]
+    links = []
+    prev = None
+    for k, (name, normal, offset) in enumerate(tests):
+        y = -500 - 160 * k
+        nodes += [
+            dict(name=f"{name}.dot", type="ShaderNodeVectorMath", label=f"n·p, n={normal}",
+                 loc=(-1000, y), frame="clip", props={"operation": "DOT_PRODUCT"},
+                 inputs={1: normal}),
+            dict(name=f"{name}.test", type="ShaderNodeMath", label=f"n·p ≥ {offset:g}",
+                 loc=(-800, y), frame="clip", props={"operation": "GREATER_THAN"},
+                 inputs={1: offset}),
+        ]
+        links += [("coords", "Object", f"{name}.dot", 0),
+                  (f"{name}.dot", "Value", f"{name}.test", 0)]
+        if prev is None:
+            prev = (f"{name}.test", 0)
+        else:
+            nodes.append(dict(name=f"{name}.and", type="ShaderNodeMath", label="and",
+                              loc=(-600, y), frame="clip", props={"operation": "MULTIPLY"}))
+            links += [(*prev, f"{name}.and", 0), (f"{name}.test", 0, f"{name}.and", 1)]
+            prev = (f"{name}.and", 0)
+    return nodes, links, prev
+
+
+FRAMES = {
+    "sample": "1 Sample the grid",
+    "classify": "2 Classify: transfer function",
+    "extinction": "3 Extinction from opacity",
+    "clip": "Clipping (inside test)",
+    "medium": "4 Emission–absorption medium",
+}

@@ -1,0 +1,64 @@
+"""Cycles render presets against VTK's fixed-point ray caster, and their accuracy.
+
+For the paper's function at each size, renders 512² with the ``check``, ``preview`` and
+``publication`` presets (and ``check`` at coarser step rates), times VTK's fixed-point CPU
+mapper on the same volume, transfer function and camera in the same run, and reports each
+Cycles image's RMSE and PSNR against the reference caster (⅛-voxel steps). Preview renders
+at its own 256² and is compared with a 256² reference.
+
+    .venv/bin/python bench/bench_render.py [--sizes 128 256] [--resolution 512]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from bench_raycast import paper_tf, paper_volume  # the same folder
+
+from volplot.caster import raycast
+from volplot.metrics import compare
+from volplot.plotting import plot
+from volplot.render_settings import PRESETS
+from volplot.vtk_peer import VTKPeer
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[128, 256])
+    ap.add_argument("--resolution", type=int, default=512)
+    ap.add_argument("--publication-samples", type=int, default=None,
+                    help="override the publication preset's samples (default: the preset's)")
+    args = ap.parse_args(argv)
+    res = (args.resolution,) * 2
+    for n in args.sizes:
+        vol = paper_volume(n)
+        tf = paper_tf(vol)
+        p = plot(vol, cmap=tf, view="iso", projection="PERSP", resolution=res, empty=True)
+        fine = 0.125 * vol.spacing[0]
+        t = time.perf_counter()
+        reference = p.reference(step=fine, early_termination=1.0)
+        ref_s = time.perf_counter() - t
+        peer = VTKPeer(vol, tf, p.camera, step=0.5 * vol.spacing[0])
+        vtk_s = min(peer.render()[0] for _ in range(3))
+        peer.close()
+        print(f"\n{n}³ → {res[0]}²: VTK fixed-point {vtk_s:.3f} s (½-voxel steps); "
+              f"reference caster {ref_s:.1f} s (⅛-voxel steps)")
+        print(f"  {'preset':<22}{'seconds':>9}{'× VTK':>8}{'RMSE':>11}{'PSNR dB':>9}")
+        runs = [("check", {}), ("check step rate 0.5", {"step_rate": 0.5}),
+                ("check step rate 1", {"step_rate": 1.0}), ("preview", {}),
+                ("publication", {"samples": args.publication_samples})]
+        for label, changes in runs:
+            name = label.split()[0]
+            result = p.render(name, resolution=PRESETS[name].resolution or res, **changes)
+            ref = reference
+            if result.rgba.shape[:2] != reference.shape[:2]:
+                cam = p.camera.replace(resolution=result.rgba.shape[1::-1])
+                ref = raycast(vol, tf.tabulated(), cam, step=fine, early_termination=1.0)
+            c = compare(result.rgba, ref, ignore_alpha=True)
+            print(f"  {label:<22}{result.seconds:9.2f}{result.seconds / vtk_s:8.1f}"
+                  f"{c.rmse:11.2e}{c.psnr:9.1f}")
+
+
+if __name__ == "__main__":
+    main()
