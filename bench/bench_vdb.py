@@ -2,7 +2,9 @@
 
     .venv/bin/python bench/bench_vdb.py [--sizes 128 256 512] [--memmap-gib 4]
 
-Each measurement runs in a fresh process so peak RSS belongs to that case alone. Bare
+Each measurement runs in a fresh process so its peak memory belongs to that case alone;
+memory is the process's heap (RssAnon, sampled), which excludes the page cache a memmap
+reads through. Bare
 openvdb is copyFromArray + prune + write of the same float32 array; volplot is
 ``Volume.from_array(a).write_vdb(path)`` (checks, metadata, atomic write). The chunked case
 writes a float32 .npy memmap larger than the slab size.
@@ -33,8 +35,40 @@ def paper_function(n: int) -> np.ndarray:
     return a
 
 
+class PeakAnon:
+    """Peak anonymous (heap) memory while the block runs, sampled from /proc every 2 ms.
+    File-backed memmap pages are page cache, not the process's own memory, so RSS (which
+    counts them) would overstate what a memmap write needs."""
+
+    def __enter__(self):
+        import threading
+
+        self.start = self.peak = _anon_mib()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._poll, daemon=True)
+        self._thread.start()
+        return self
+
+    def _poll(self):
+        while not self._stop.wait(0.002):
+            self.peak = max(self.peak, _anon_mib())
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+        self.peak = max(self.peak, _anon_mib())
+
+
+def _anon_mib() -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("RssAnon:"):
+                return int(line.split()[1]) / 1024
+    return 0.0
+
+
 def case(kind: str, n: int, folder: str) -> dict:
-    """Run one case in this process and return seconds and peak RSS."""
+    """Run one case in this process and return seconds and peak memory."""
     import volplot
     from volplot.vdb import openvdb_module
 
@@ -44,20 +78,20 @@ def case(kind: str, n: int, folder: str) -> dict:
         a = np.load(Path(folder) / f"mm-{n}.npy", mmap_mode="r")
     else:
         a = paper_function(n)
-    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    t0 = time.perf_counter()
-    if kind == "bare":
-        g = vdb.FloatGrid()
-        g.copyFromArray(a)
-        g.prune()
-        g.name = "density"
-        vdb.write(str(path), grids=[g])
-    else:
-        volplot.Volume.from_array(a).write_vdb(path)
-    seconds = time.perf_counter() - t0
-    rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    with PeakAnon() as mem:
+        t0 = time.perf_counter()
+        if kind == "bare":
+            g = vdb.FloatGrid()
+            g.copyFromArray(a)
+            g.prune()
+            g.name = "density"
+            vdb.write(str(path), grids=[g])
+        else:
+            volplot.Volume.from_array(a).write_vdb(path)
+        seconds = time.perf_counter() - t0
     return {"kind": kind, "n": n, "seconds": seconds, "array_mib": a.nbytes / 2**20,
-            "peak_rss_mib": rss1 / 1024, "rss_growth_mib": (rss1 - rss0) / 1024,
+            "peak_anon_mib": mem.peak, "anon_growth_mib": mem.peak - mem.start,
+            "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
             "file_mib": path.stat().st_size / 2**20}
 
 
@@ -81,7 +115,7 @@ def main() -> None:
         return
     with tempfile.TemporaryDirectory(dir=".") as folder:
         print(f"{'n':>5} {'bare s':>8} {'volplot s':>10} {'overhead':>9} {'array MiB':>10} "
-              f"{'bare RSS+':>10} {'volplot RSS+':>13} {'RSS+/array':>11}")
+              f"{'bare mem+':>10} {'volplot mem+':>13} {'mem+/array':>11}")
         for n in args.sizes:
             rows = {"bare": [], "volplot": []}
             for _ in range(args.repeat):  # alternate to share machine noise
@@ -89,8 +123,8 @@ def main() -> None:
                     rows[kind].append(run(kind, n, folder))
             b = min(r["seconds"] for r in rows["bare"])
             v = min(r["seconds"] for r in rows["volplot"])
-            vr = max(r["rss_growth_mib"] for r in rows["volplot"])
-            br = max(r["rss_growth_mib"] for r in rows["bare"])
+            vr = max(r["anon_growth_mib"] for r in rows["volplot"])
+            br = max(r["anon_growth_mib"] for r in rows["bare"])
             arr = rows["volplot"][0]["array_mib"]
             print(f"{n:>5} {b:8.3f} {v:10.3f} {100 * (v / b - 1):8.1f}% {arr:10.1f} "
                   f"{br:10.1f} {vr:13.1f} {vr / arr:11.2f}")
@@ -106,7 +140,9 @@ def main() -> None:
         del mm
         r = run("memmap", n, folder)
         print(f"memmap {n}³ float32 ({r['array_mib'] / 1024:.2f} GiB): {r['seconds']:.1f} s, "
-              f"peak RSS {r['peak_rss_mib']:.0f} MiB, file {r['file_mib']:.0f} MiB")
+              f"peak heap {r['peak_anon_mib']:.0f} MiB (+{r['anon_growth_mib']:.0f} MiB while "
+              f"writing; RSS incl. page cache {r['peak_rss_mib']:.0f} MiB), "
+              f"file {r['file_mib']:.0f} MiB")
 
 
 if __name__ == "__main__":
