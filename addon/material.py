@@ -27,6 +27,8 @@ from .errors import SceneError
 from .transfer import ALPHA_MAX
 
 MODES = ("emission", "lit")
+#: The grid a 2-D (value × gradient magnitude) transfer function reads.
+GRADIENT_GRID = "gradient_magnitude"
 
 def _math(name, op, label, loc, frame, **inputs):
     """A Math node description."""
@@ -127,6 +129,25 @@ def material_spec(tf, grid: str, unit_distance: float, clip_planes=(), clip_box=
                   ("outside.above", 0, "outside", 1), ("outside", 0, "outside.keep", 1),
                   (*alpha, "outside.alpha", 0), ("outside.keep", 0, "outside.alpha", 1)]
         alpha = ("outside.alpha", 0)
+    if tf.gradient_ramp is not None:
+        g0, g1 = (float(v) for v in (tf.gradient_ramp[0][0], tf.gradient_ramp[0][-1]))
+        nodes += [
+            dict(name="gradient.attribute", type="ShaderNodeAttribute",
+                 label=f"Grid '{GRADIENT_GRID}'", loc=(-1300, -600), frame="sample",
+                 props={"attribute_type": "GEOMETRY", "attribute_name": GRADIENT_GRID}),
+            dict(name="gradient.normalize", type="ShaderNodeMapRange",
+                 label=f"|∇f| {g0:g}…{g1:g} → 0…1", loc=(-600, -600), frame="classify",
+                 inputs={1: g0, 2: g1, 3: 0.0, 4: 1.0},
+                 props={"clamp": True, "interpolation_type": "LINEAR", "data_type": "FLOAT"}),
+            dict(name="gradient_ramp", type="ShaderNodeValToRGB",
+                 label="Gradient factor g(|∇f|)", loc=(-400, -600), frame="classify"),
+            _math("gradient.alpha", "MULTIPLY", "α · g (2-D transfer function)", (-250, -250),
+                  "classify"),
+        ]
+        links += [("gradient.attribute", "Fac", "gradient.normalize", 0),
+                  ("gradient.normalize", 0, "gradient_ramp", 0),
+                  (*alpha, "gradient.alpha", 0), ("gradient_ramp", "Alpha", "gradient.alpha", 1)]
+        alpha = ("gradient.alpha", 0)
     links.append((*alpha, "alpha_max", 0))
     sigma_out = ("sigma", 0)
     clips = _clip_nodes(clip_planes, clip_box, domain_box)

@@ -24,6 +24,7 @@ from .scene import (
     read_camera,
     read_material,
     set_camera,
+    with_required_fields,
 )
 from .transfer import TransferFunction
 from .volume import Volume, as_volume
@@ -114,6 +115,7 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
     scene = scene or bpy.context.scene
     volume = as_volume(source, bounds=bounds, shape=shape, **volume_options)
     tf = _transfer_function(volume, cmap, opacity, clim, unit_distance)
+    volume = with_required_fields(volume, tf)
     ud = float(unit_distance or tf.unit_distance or volume.default_unit_distance)
     camera = Camera.frame(_render_bounds(volume), view=view, projection=projection,
                           margin=margin, resolution=tuple(resolution))

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import compat
 from .errors import SceneError
-from .material import FRAMES, material_spec
+from .material import FRAMES, GRADIENT_GRID, material_spec
 from .render_settings import RenderSettings, preset
 from .vdb import write_vdb
 from .version import __version__
@@ -116,7 +116,7 @@ def build_material(tf, grid: str, unit_distance: float, material=None, clip_plan
     ``domain_box`` (world min and max corners) limits the medium to where the field is
     defined; add_to_scene sets it when the grid background itself is not transparent.
     """
-    from .ramp_fit import MAX_STOPS
+    from .ramp_fit import MAX_STOPS, fit_ramp
 
     mat = material or compat.new_material(f"volplot {grid}")
     compat.material_volume_settings(mat)
@@ -129,6 +129,11 @@ def build_material(tf, grid: str, unit_distance: float, material=None, clip_plan
                spec.interpolation)
     _fill_ramp(t["volplot.opacity_ramp"], spec.opacity_positions, spec.opacity_values,
                spec.interpolation)
+    if tf.gradient_ramp is not None:
+        pos, val = tf.gradient_ramp
+        g01 = (pos - pos[0]) / (pos[-1] - pos[0])
+        gp, gv, _ = fit_ramp(g01, val, MAX_STOPS)
+        _fill_ramp(t["volplot.gradient_ramp"], gp, gv, "LINEAR")
     mat[PROP_KEY] = json.dumps({"version": __version__, "grid": grid,
                                 "color_error": [float(e) for e in spec.color_error],
                                 "opacity_error": float(spec.opacity_error)})
@@ -165,6 +170,11 @@ def read_material(material):
                     interpolation=interp)
     unit_distance = -1.0 / t["volplot.sigma"].inputs[1].default_value
     outside = "transparent" if "volplot.outside" in t else "clamp"
+    if "volplot.gradient_ramp" in t:
+        gnorm = t["volplot.gradient.normalize"]
+        g0, g1 = gnorm.inputs[1].default_value, gnorm.inputs[2].default_value
+        gpos, gval, _ = _read_ramp(t["volplot.gradient_ramp"], 1)
+        fields["gradient_ramp"] = (g0 + gpos * (g1 - g0), gval)
     tf = TransferFunction.from_ramps(spec, vmin=vmin, vmax=vmax, unit_distance=unit_distance,
                                      outside=outside, **fields)
     return tf, unit_distance, t["volplot.attribute"].attribute_name
@@ -183,6 +193,7 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     scene = scene or bpy.context.scene
     name = name or volume.name
     ud = float(unit_distance or getattr(tf, "unit_distance", None) or volume.default_unit_distance)
+    volume = with_required_fields(volume, tf)
     path = grid_file(volume, folder)
     obj = bpy.data.objects.get(name)
     if obj is not None and obj.type != "VOLUME":
@@ -209,6 +220,14 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     obj[PROP_KEY] = json.dumps({"grid": volume.name, "file": str(path), "unit_distance": ud,
                                 "units": volume.units})
     return obj
+
+
+def with_required_fields(volume: Volume, tf) -> Volume:
+    """The volume plus the grids the transfer function reads: |∇f| for a 2-D TF (central
+    differences in world units, written into the same .vdb)."""
+    if tf.gradient_ramp is not None and GRADIENT_GRID not in volume.fields:
+        return volume.with_gradient_magnitude(GRADIENT_GRID)
+    return volume
 
 
 def _domain_box(volume: Volume, tf):

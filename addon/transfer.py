@@ -404,9 +404,14 @@ class TransferFunction:
             return self
         t = np.linspace(0.0, 1.0, int(n))
         rgb, alpha = self._evaluate_t(t)
+        gradient = self.gradient_ramp
+        if gradient is not None:
+            g = gradient[0][0] + t * (gradient[0][-1] - gradient[0][0])
+            gradient = (g, self.gradient_factor(g))
         return self.replace(color_positions=self.denormalize(t),
                             colors=np.clip(linear_to_srgb(rgb), 0.0, 1.0),
-                            opacity_positions=self.denormalize(t), opacity_values=alpha)
+                            opacity_positions=self.denormalize(t), opacity_values=alpha,
+                            gradient_ramp=gradient)
 
 
     def to_ramps(self, max_stops=MAX_STOPS):

@@ -73,8 +73,19 @@ def corner_cube():
     return v, tf, {}
 
 
+def gradient_tf():
+    """The paper's boundary finder: opacity × a ramp over |∇f| (a 2-D transfer function)."""
+    v = volplot.Volume.from_expression("exp(-(x*x + y*y + z*z) / (2 * 0.35**2))",
+                                       ((-1, 1),) * 3, (40, 40, 40))
+    tf = TransferFunction.from_colormap("plasma", vmin=0, vmax=1, unit_distance=0.2,
+                                        opacity=("linear", {"high": 0.8}),
+                                        gradient_ramp=([0.0, 0.5, 1.5], [0.0, 0.2, 1.0]))
+    return v, tf, {}
+
+
 SCENES = {"gaussian": (gaussian, 1e-4), "paper": (paper, 1e-4), "slab": (slab, 1e-3),
-          "corner": (corner_cube, 1e-3), "phantom": (phantom, 1e-3)}
+          "corner": (corner_cube, 1e-3), "phantom": (phantom, 1e-3),
+          "gradient": (gradient_tf, 1e-4)}
 
 
 def srgb8(linear):

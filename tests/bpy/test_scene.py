@@ -140,3 +140,16 @@ def test_threads_setting(empty_scene):
     apply_settings(PRESETS["check"].with_(threads=1))
     assert bpy.context.scene.render.threads_mode == "FIXED"
     assert bpy.context.scene.render.threads == 1
+
+
+def test_gradient_ramp_reads_back_and_adds_the_grid(empty_scene):
+    tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1,
+                                        gradient_ramp=([0.1, 0.4, 2.0], [0.0, 0.3, 1.0]))
+    obj = add_to_scene(blob(), tf)
+    obj.data.grids.load()
+    assert {g.name for g in obj.data.grids} == {"density", "gradient_magnitude"}
+    back, _, _ = read_material(obj.data.materials[0])
+    pos, val = back.gradient_ramp
+    np.testing.assert_allclose(pos, [0.1, 0.4, 2.0], atol=1e-6)
+    np.testing.assert_allclose(val, [0.0, 0.3, 1.0], atol=1e-6)
+    check_grid_binding(obj)
