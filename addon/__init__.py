@@ -11,6 +11,7 @@ The scripting API. Names that need Blender (``plot``, ``frame_object``, ``add_to
 import importlib
 
 from .errors import VolplotError
+from .readers import load
 from .vdb import read_vdb, read_vdb_all, write_vdb
 from .version import __version__
 from .volume import Volume, as_volume
@@ -22,8 +23,8 @@ _LAZY = {
     "compare": "metrics",
 }
 
-__all__ = ["Volume", "VolplotError", "__version__", "as_volume", "read_vdb", "read_vdb_all",
-           "write_vdb", *_LAZY]
+__all__ = ["Volume", "VolplotError", "__version__", "as_volume", "load", "read_vdb",
+           "read_vdb_all", "write_vdb", *_LAZY]
 
 
 def __getattr__(name):
