@@ -97,14 +97,16 @@ class Plot:
 
 
 def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "viridis",
-         opacity="linear", clim=None, unit_distance=None, view: str = "iso",
+         opacity="linear", opacity_from=None, clim=None, unit_distance=None,
+         view: str = "iso",
          projection: str = "PERSP", resolution=(512, 512), margin: float = 0.05,
          clip_planes=(), clip_box=None, name: str | None = None, scene=None,
          empty: bool = False, mode: str = "emission", light=(-1.0, -0.5, -1.0),
          **volume_options) -> Plot:
     """Plot an array, expression, callable, Volume or file in the current Blender scene.
 
-    ``cmap``, ``opacity`` and ``clim`` (value range, default robust percentiles) build the
+    ``cmap``, ``opacity``, ``opacity_from`` (transparent below this value or percentile,
+    e.g. ``"60%"``) and ``clim`` (value range, default robust percentiles) build the
     transfer function; ``bounds``/``shape`` sample expressions and callables. ``empty=True``
     starts from an empty scene. ``mode="lit"`` makes a shaded figure instead of the
     integral plot: the volume scatters (albedo from the colormap, same σ) the light of a sun
@@ -114,7 +116,7 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
         new_scene()
     scene = scene or bpy.context.scene
     volume = as_volume(source, bounds=bounds, shape=shape, **volume_options)
-    tf = _transfer_function(volume, cmap, opacity, clim, unit_distance)
+    tf = _transfer_function(volume, cmap, opacity, opacity_from, clim, unit_distance)
     volume = with_required_fields(volume, tf)
     ud = float(unit_distance or tf.unit_distance or volume.default_unit_distance)
     camera = Camera.frame(_render_bounds(volume), view=view, projection=projection,
@@ -150,11 +152,13 @@ def frame_object(obj, view: str = "iso", projection: str = "PERSP", scene=None,
     return camera
 
 
-def _transfer_function(volume: Volume, cmap, opacity, clim, unit_distance) -> TransferFunction:
+def _transfer_function(volume: Volume, cmap, opacity, opacity_from, clim,
+                       unit_distance) -> TransferFunction:
     if isinstance(cmap, TransferFunction):
         return cmap
     vmin, vmax = clim if clim is not None else (None, None)
     return TransferFunction.from_colormap(cmap, vmin=vmin, vmax=vmax, opacity=opacity,
+                                          opacity_from=opacity_from,
                                           data=volume.array(), unit_distance=unit_distance)
 
 

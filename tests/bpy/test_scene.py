@@ -153,3 +153,15 @@ def test_gradient_ramp_reads_back_and_adds_the_grid(empty_scene):
     np.testing.assert_allclose(pos, [0.1, 0.4, 2.0], atol=1e-6)
     np.testing.assert_allclose(val, [0.0, 0.3, 1.0], atol=1e-6)
     check_grid_binding(obj)
+
+
+def test_one_line_viridis_ramp_from_the_60th_percentile(empty_scene):
+    data = np.random.default_rng(0).gamma(2.0, size=(24, 24, 24)).astype(np.float32)
+    p = volplot.plot(data, cmap="viridis", opacity="linear", opacity_from="60%")
+    back, _, _ = read_material(p.object.data.materials[0])
+    p60 = float(np.percentile(data, 60))
+    assert back.evaluate(np.float64(p60 * 0.98))[1] == 0.0
+    assert back.evaluate(np.float64(back.vmax))[1] == pytest.approx(1.0, abs=1e-3)
+    np.testing.assert_allclose(back.evaluate(np.float64(back.vmax))[0],
+                               TransferFunction.from_colormap("viridis", vmin=0, vmax=1)
+                               .evaluate(1.0)[0], atol=2e-3)
