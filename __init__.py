@@ -15,11 +15,13 @@ _previous_module = None
 
 
 def register():
-    """Register classes and make ``import volplot`` give this extension's library."""
+    """Register classes and the File > Import entry; make ``import volplot`` give this
+    extension's library."""
     global _previous_module
     _unregister_if_registered()
     _register_classes()
     operators.register_properties()
+    operators.register_menus()
     if sys.modules.get("volplot") is not addon:
         _previous_module = sys.modules.get("volplot")
         sys.modules["volplot"] = addon
@@ -27,6 +29,7 @@ def register():
 
 def unregister():
     """Remove everything register() added."""
+    operators.unregister_menus()
     operators.unregister_properties()
     _unregister_classes()
     if sys.modules.get("volplot") is addon:

@@ -96,9 +96,23 @@ def material_spec(tf, grid: str, unit_distance: float, clip_planes=(), clip_box=
         dict(name="output", type="ShaderNodeOutputMaterial", label="Output", loc=(1300, 0)),
     ]
     light = "emission" if mode == "emission" else "scatter"
+    colour_t = ("normalize", 0)
+    if tf.color_field:
+        c0, c1 = tf.color_range
+        nodes += [
+            dict(name="color.attribute", type="ShaderNodeAttribute",
+                 label=f"Colour grid '{tf.color_field}'", loc=(-1300, 400), frame="sample",
+                 props={"attribute_type": "GEOMETRY", "attribute_name": tf.color_field}),
+            dict(name="color.normalize", type="ShaderNodeMapRange",
+                 label=f"Colour range {c0:g}…{c1:g} → 0…1", loc=(-600, 300),
+                 frame="classify", inputs={1: c0, 2: c1, 3: 0.0, 4: 1.0},
+                 props={"clamp": True, "interpolation_type": "LINEAR", "data_type": "FLOAT"}),
+        ]
+        links.append(("color.attribute", "Fac", "color.normalize", 0))
+        colour_t = ("color.normalize", 0)
     links += [
         (*value, "normalize", 0),
-        ("normalize", 0, "color_ramp", 0),
+        (*colour_t, "color_ramp", 0),
         ("normalize", 0, "opacity_ramp", 0),
         ("color_ramp", "Color", light, "Color"),
         ("absorption", 0, "add", 0),

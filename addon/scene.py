@@ -170,6 +170,10 @@ def read_material(material):
                     interpolation=interp)
     unit_distance = -1.0 / t["volplot.sigma"].inputs[1].default_value
     outside = "transparent" if "volplot.outside" in t else "clamp"
+    if "volplot.color.attribute" in t:
+        cnorm = t["volplot.color.normalize"]
+        fields["color_field"] = t["volplot.color.attribute"].attribute_name
+        fields["color_range"] = (cnorm.inputs[1].default_value, cnorm.inputs[2].default_value)
     if "volplot.gradient_ramp" in t:
         gnorm = t["volplot.gradient.normalize"]
         g0, g1 = gnorm.inputs[1].default_value, gnorm.inputs[2].default_value
@@ -224,7 +228,11 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
 
 def with_required_fields(volume: Volume, tf) -> Volume:
     """The volume plus the grids the transfer function reads: |∇f| for a 2-D TF (central
-    differences in world units, written into the same .vdb)."""
+    differences in world units, written into the same .vdb); a colour field must be there."""
+    if tf.color_field and tf.color_field not in volume.fields:
+        raise SceneError(f"the transfer function colours by grid {tf.color_field!r}, which the "
+                         f"volume lacks (it has {sorted(volume.fields) or 'no extra grids'}); "
+                         f"add it with volume.with_field({tf.color_field!r}, values)")
     if tf.gradient_ramp is not None and GRADIENT_GRID not in volume.fields:
         return volume.with_gradient_magnitude(GRADIENT_GRID)
     return volume

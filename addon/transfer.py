@@ -183,7 +183,10 @@ class TransferFunction:
     sRGB in [0, 1]; ``unit_distance`` None means the volume's default
     (``default_unit_distance``). ``gradient_ramp`` = (positions, values) multiplies the
     opacity by a curve over the gradient magnitude (2-D transfer function);
-    ``color_field`` names a second grid that drives the colour (None: the same field).
+    ``color_field`` names a second grid that drives the colour (None: the same field);
+    its colour stops are then in that grid's units and span ``color_range`` (default: the
+    first and last colour stop), linearly — a two-field plot, opacity from one quantity
+    and colour from another.
     Assigning a field re-validates; ``replace`` gives a changed copy.
 
     >>> tf = TransferFunction([0, 1], [[0, 0, 0], [1, 1, 1]], [0, 1], [0, 1])
@@ -205,6 +208,7 @@ class TransferFunction:
     interpolation: str = "linear"
     gradient_ramp: tuple = None
     color_field: str = None
+    color_range: tuple = None
 
     def __post_init__(self):
         def put(field, value):
@@ -247,6 +251,14 @@ class TransferFunction:
                 raise TransferFunctionError("gradient_ramp needs ≥ 2 ascending positions and "
                                             "as many values")
             put("gradient_ramp", (gp, gv))
+        if self.color_field is None and self.color_range is not None:
+            raise TransferFunctionError("color_range applies to a color_field; set both")
+        if self.color_field is not None:
+            c0, c1 = (float(v) for v in (self.color_range or (cp[0], cp[-1])))
+            if not (math.isfinite(c0) and math.isfinite(c1) and c1 > c0):
+                raise TransferFunctionError(f"color_range must be finite with low < high, "
+                                            f"got {(c0, c1)}")
+            put("color_range", (c0, c1))
         for field, value in (("color_positions", cp), ("colors", colors), ("vmin", vmin),
                              ("opacity_positions", op), ("opacity_values", ov), ("vmax", vmax),
                              ("unit_distance", None if ud is None else float(ud)),
@@ -255,7 +267,7 @@ class TransferFunction:
         lin = srgb_to_linear(colors)
         lin.flags.writeable = False
         put("_colors_linear", lin)
-        put("_color_t", self.normalize(cp))
+        put("_color_t", self._color_normalize(cp) if self.color_field else self.normalize(cp))
         put("_opacity_t", self.normalize(op))
 
     def __setattr__(self, name, value):
@@ -311,6 +323,13 @@ class TransferFunction:
         f0, f1 = self._forward(np.array([self.vmin, self.vmax]))
         return ((self._forward(s.astype(np.float64)) - f0) / (f1 - f0)).astype(dtype)
 
+    def _color_denormalize(self, t):
+        """Colour t → colour-stop positions (the colour field's units for two fields)."""
+        if self.color_field:
+            c0, c1 = self.color_range
+            return c0 + np.asarray(t, np.float64) * (c1 - c0)
+        return self.denormalize(t)
+
     def denormalize(self, t):
         """t → data values, the inverse of ``normalize``.
 
@@ -328,15 +347,22 @@ class TransferFunction:
             return values[i]
         return interpolate(stops_t, values, t)
 
-    def _evaluate_t(self, t):
+    def _color_normalize(self, c):
+        """Colour-field values → colour t over ``color_range`` (two-field plots)."""
+        c0, c1 = self.color_range
+        return (np.asarray(c, np.float64) - c0) / (c1 - c0)
+
+    def _evaluate_t(self, t, tc=None):
+        """Colour at ``tc`` (default ``t``) and opacity at ``t``, both normalised."""
         t = np.asarray(t, dtype=np.float64)
-        rgb = self._lookup(self._color_t, self._colors_linear, t)
+        tc = t if tc is None else np.asarray(tc, dtype=np.float64)
+        rgb = self._lookup(self._color_t, self._colors_linear, tc)
         alpha = self._lookup(self._opacity_t, self.opacity_values, t)
         hidden = np.isnan(t)
         if self.outside == "transparent":
             hidden |= (t < 0) | (t > 1)
         alpha = np.where(hidden, 0.0, alpha)
-        rgb = np.where(np.isnan(t)[..., None], 0.0, rgb)
+        rgb = np.where(np.isnan(tc)[..., None], 0.0, rgb)
         return rgb, alpha
 
     def evaluate(self, s):
@@ -347,7 +373,8 @@ class TransferFunction:
         [0.5, 0.5, 0.5]
         """
         s = np.asarray(s)
-        rgb, alpha = self._evaluate_t(self.normalize(s))
+        tc = self._color_normalize(s) if self.color_field else None
+        rgb, alpha = self._evaluate_t(self.normalize(s), tc)
         dtype = np.float32 if s.dtype == np.float32 else np.float64
         return rgb.astype(dtype), alpha.astype(dtype)
 
@@ -408,7 +435,7 @@ class TransferFunction:
         if gradient is not None:
             g = gradient[0][0] + t * (gradient[0][-1] - gradient[0][0])
             gradient = (g, self.gradient_factor(g))
-        return self.replace(color_positions=self.denormalize(t),
+        return self.replace(color_positions=self._color_denormalize(t),
                             colors=np.clip(linear_to_srgb(rgb), 0.0, 1.0),
                             opacity_positions=self.denormalize(t), opacity_values=alpha,
                             gradient_ramp=gradient)
@@ -472,9 +499,10 @@ class TransferFunction:
         True
         """
         probe = cls([vmin, vmax], [[0, 0, 0]] * 2, [vmin, vmax], [0, 0], vmin, vmax,
-                    **{k: v for k, v in fields.items() if k in ("scale", "linthresh")})
+                    **{k: v for k, v in fields.items() if k in ("scale", "linthresh",
+                                                               "color_field", "color_range")})
         colors = linear_to_srgb(np.clip(np.asarray(spec.colors_linear, np.float64), 0, 1))
-        return cls(probe.denormalize(spec.color_positions), np.clip(colors, 0, 1),
+        return cls(probe._color_denormalize(spec.color_positions), np.clip(colors, 0, 1),
                    probe.denormalize(spec.opacity_positions), spec.opacity_values, vmin, vmax,
                    interpolation="constant" if spec.interpolation == "CONSTANT" else "linear",
                    **fields)
@@ -516,7 +544,11 @@ class TransferFunction:
             colors, label = _array(cmap, "cmap colours", 2), "custom"
         axis = cls([vmin, vmax], [[0, 0, 0]] * 2, [vmin, vmax], [0, 0], vmin, vmax,
                    scale=scale, linthresh=linthresh)
-        positions = axis.denormalize(np.linspace(0.0, 1.0, len(colors)))
+        if fields.get("color_field") is not None:
+            c0, c1 = fields.get("color_range") or (vmin, vmax)
+            positions = np.linspace(c0, c1, len(colors))
+        else:
+            positions = axis.denormalize(np.linspace(0.0, 1.0, len(colors)))
         op, ov = cls._opacity_curve(axis, opacity, data)
         if opacity_from is not None:
             pct = _percent(opacity_from)
@@ -626,6 +658,7 @@ class TransferFunction:
             "opacity": {"positions": self.opacity_positions.tolist(),
                         "values": self.opacity_values.tolist()},
             "gradient_opacity": gradient, "color_field": self.color_field,
+            "color_range": None if self.color_range is None else list(self.color_range),
         }
 
     @classmethod
@@ -652,7 +685,7 @@ class TransferFunction:
                 name=d.get("name", ""), interpolation=d.get("interpolation", "linear"),
                 gradient_ramp=None if gradient is None else (gradient["positions"],
                                                              gradient["values"]),
-                color_field=d.get("color_field"),
+                color_field=d.get("color_field"), color_range=d.get("color_range"),
             )
         except (KeyError, TypeError) as exc:
             raise TransferFunctionError(f"{source} lacks or mistypes {exc}") from None

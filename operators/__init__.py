@@ -2,8 +2,10 @@
 
 import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+from bpy_extras.io_utils import ImportHelper
 
 from .. import addon as volplot
+from ..addon import readers
 from ..addon.errors import VolplotError
 
 _VIEWS = [(v, v, f"Look from {v}") for v in ("+x", "-x", "+y", "-y", "+z", "-z", "iso")]
@@ -88,8 +90,38 @@ class VOLPLOT_OT_apply_preset(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class VOLPLOT_OT_import_volume(bpy.types.Operator, ImportHelper):
+    """Read a volume file (or a folder of DICOM or TIFF slices) and plot it, named after it"""
+
+    bl_idname = "volplot.import_volume"
+    bl_label = "Import Volume"
+    bl_options = {"REGISTER", "UNDO"}
+
+    filter_glob: StringProperty(default=";".join(f"*{s}" for s in readers.SUFFIXES),
+                                options={"HIDDEN"})
+    cmap: StringProperty(name="Colormap", default="viridis")
+    opacity: StringProperty(name="Opacity", default="linear",
+                            description="Opacity preset name (linear, sigmoid, flat, ...)")
+
+    def execute(self, context):
+        try:
+            volume = readers.load(self.filepath)
+            if isinstance(volume, list):  # a time series: plot its first frame
+                volume = volume[0]
+            volplot.plot(volume, cmap=self.cmap, opacity=self.opacity, scene=context.scene,
+                         name=bpy.path.display_name_from_filepath(self.filepath))
+        except VolplotError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+
+def _menu_import(self, context):
+    self.layout.operator(VOLPLOT_OT_import_volume.bl_idname, text="Volume (volplot)")
+
+
 CLASSES = (VolplotSettings, VOLPLOT_OT_add_expression, VOLPLOT_OT_frame_camera,
-           VOLPLOT_OT_apply_preset)
+           VOLPLOT_OT_apply_preset, VOLPLOT_OT_import_volume)
 
 
 def register_properties():
@@ -100,3 +132,13 @@ def register_properties():
 def unregister_properties():
     """Remove the scene settings."""
     del bpy.types.Scene.volplot
+
+
+def register_menus():
+    """Add the File > Import entry."""
+    bpy.types.TOPBAR_MT_file_import.append(_menu_import)
+
+
+def unregister_menus():
+    """Remove the File > Import entry."""
+    bpy.types.TOPBAR_MT_file_import.remove(_menu_import)

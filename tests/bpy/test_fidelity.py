@@ -14,6 +14,7 @@ from volplot.colorspace import linear_to_srgb
 from volplot.metrics import compare, save_comparison
 from volplot.plotting import plot
 from volplot.presets import ct_chest
+from volplot.scene import read_material
 from volplot.transfer import TransferFunction
 
 RES = (64, 64)
@@ -148,3 +149,30 @@ def test_check_reports_agreement(empty_scene):
     assert c.rmse < 1e-4 and "RMSE" in str(c).upper()
     t = p.check(background="transparent", step=FINE * min(volume.spacing))
     assert t.rmse < 1e-4 and len(t.rmse_per_channel) == 4
+
+
+def two_fields():
+    """Opacity from density, colour from a second quantity (temperature)."""
+    density = volplot.Volume.from_expression("exp(-(x*x + y*y + z*z) / (2 * 0.4**2))",
+                                             ((-1, 1),) * 3, (36, 36, 36))
+    x = np.linspace(-1, 1, 36)
+    temperature = np.broadcast_to(300 + 200 * x[:, None, None], (36, 36, 36))
+    volume = density.with_field("temperature", temperature)
+    tf = TransferFunction.from_colormap("coolwarm", vmin=0, vmax=1, unit_distance=0.3,
+                                        opacity=("linear", {"high": 0.7}),
+                                        color_field="temperature", color_range=(100, 500))
+    return volume, tf, {}
+
+
+@pytest.mark.parametrize("projection", ["ORTHO", "PERSP"])
+def test_two_field_plot_matches_reference(empty_scene, projection):
+    volume, tf, _ = two_fields()
+    p = plot(volume, cmap=tf, view="+z", projection=projection, resolution=RES)
+    back, _, _ = read_material(p.object.data.materials[0])
+    assert back.color_field == "temperature" and back.color_range == pytest.approx((100, 500))
+    cycles = p.render("check").rgba
+    c = compare(cycles, p.reference(step=FINE * min(volume.spacing), early_termination=1.0),
+                ignore_alpha=True)
+    assert c.rmse <= 1e-4, str(c)
+    left, right = cycles[32, 20, :3], cycles[32, 44, :3]  # cold (blue) side, hot (red) side
+    assert left[2] > left[0] and right[0] > right[2]

@@ -229,3 +229,20 @@ def test_validation_messages():
         TransferFunction.from_colormap("viridiss", vmin=0, vmax=1)
     with pytest.raises(TransferFunctionError, match="vmin and vmax"):
         TransferFunction.from_colormap("viridis")
+
+
+def test_two_field_colour_spans_its_own_range():
+    tf = TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity="linear",
+                                        color_field="temperature", color_range=(100, 500))
+    rgb, alpha = tf.evaluate(np.array([300.0]))  # colour from temperature 300: mid-grey
+    assert rgb[0] == pytest.approx(srgb_to_linear(np.full(3, 0.5)), abs=2e-3)
+    assert alpha[0] == 1.0  # opacity clamps: 300 is above the density range
+    back = TransferFunction.from_json(tf.to_json())
+    assert back == tf and back.color_range == (100.0, 500.0)
+    assert len(tf.tabulated().color_positions) == 256
+    assert tf.tabulated().color_positions[-1] == 500.0
+    with pytest.raises(TransferFunctionError, match="color_range"):
+        TransferFunction.from_colormap("gray", vmin=0, vmax=1, color_range=(0, 1))
+    with pytest.raises(TransferFunctionError, match="low < high"):
+        TransferFunction.from_colormap("gray", vmin=0, vmax=1, color_field="t",
+                                       color_range=(5, 5))
