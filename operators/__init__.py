@@ -24,6 +24,10 @@ class VolplotSettings(bpy.types.PropertyGroup):
     cmap: StringProperty(name="Colormap", default="viridis")
     opacity: StringProperty(name="Opacity", default="linear",
                             description="Opacity preset name (linear, sigmoid, threshold, ...)")
+    opacity_from: FloatProperty(name="Transparent below", default=0.0, min=0.0, max=100.0,
+                                subtype="PERCENTAGE",
+                                description="Percentile of the data below which the volume "
+                                            "is transparent (0: none)")
     view: EnumProperty(name="View", items=_VIEWS, default="iso")
     preset: EnumProperty(name="Render preset", items=_PRESETS, default="preview")
 
@@ -44,7 +48,8 @@ class VOLPLOT_OT_add_expression(bpy.types.Operator):
         try:
             w = s.extent
             volplot.plot(s.expression, bounds=((-w, w),) * 3, shape=(s.resolution,) * 3,
-                         cmap=s.cmap, opacity=s.opacity, view=s.view, scene=context.scene)
+                         cmap=s.cmap, opacity=s.opacity, view=s.view, scene=context.scene,
+                         opacity_from=f"{s.opacity_from}%" if s.opacity_from > 0 else None)
         except VolplotError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}

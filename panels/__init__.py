@@ -21,6 +21,7 @@ class VOLPLOT_PT_plot(bpy.types.Panel):
         row.prop(s, "resolution")
         col.prop(s, "cmap")
         col.prop(s, "opacity")
+        col.prop(s, "opacity_from")
         col.operator("volplot.add_expression", icon="VOLUME_DATA")
         col.separator()
         col.prop(s, "view")

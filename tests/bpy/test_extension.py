@@ -58,3 +58,6 @@ def test_install_enable_twice_and_disable(built_zip, tmp_path):
     assert facts["volplot_is_addon"] and str(tmp_path) in facts["volplot_file"]
     assert facts["scene_settings"] and not facts["scene_settings_after_disable"]
     assert not facts["volplot_after_disable"]
+    # the panel's one click: magma, opacity ramp from the 60th percentile
+    assert facts["add_expression"] == ["FINISHED"]
+    assert facts["ui_plot_alpha_at_vmin"] == 0.0 and facts["ui_plot_alpha_at_vmax"] > 0.99
