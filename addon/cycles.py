@@ -42,6 +42,9 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
     files; each is written atomically from the same render.
     """
     scene = scene or bpy.context.scene
+    paths = [Path(p) for p in paths]
+    for path in paths:
+        _format(path)
     settings = apply_settings(_resolve(settings, resolution, samples, changes), scene)
     if scene.camera is None:
         raise RenderError("the scene has no camera; call volplot.scene.set_camera first")
@@ -59,7 +62,7 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
         if not exr.exists():
             raise RenderError(f"Cycles wrote no image to {exr}")
         rgba = read_exr(exr)
-        files = [_save(scene, settings, Path(p)) for p in paths]
+        files = [_save(scene, settings, p) for p in paths]
     finally:
         shutil.rmtree(tmpdir, ignore_errors=True)
     return RenderResult(rgba=rgba, seconds=seconds, settings=settings, files=files)
@@ -83,9 +86,7 @@ def _set_output(scene, file_format: str, depth: str) -> None:
 
 def _save(scene, settings: RenderSettings, path: Path) -> Path:
     """Write the last render to ``path`` (format from the suffix) via a temporary file."""
-    fmt = _FORMATS.get(path.suffix.lower())
-    if fmt is None:
-        raise RenderError(f"{path}: unknown image type; use one of {sorted(_FORMATS)}")
+    fmt = _format(path)
     depth = "32" if fmt == "OPEN_EXR" else ("16" if settings.color_depth == "16" else "8")
     _set_output(scene, fmt, depth)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -98,6 +99,14 @@ def _save(scene, settings: RenderSettings, path: Path) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def _format(path: Path) -> str:
+    """Blender's file format for a path's suffix (unknown suffixes raise)."""
+    fmt = _FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise RenderError(f"{path}: unknown image type; use one of {sorted(_FORMATS)}")
+    return fmt
 
 
 def read_exr(path) -> np.ndarray:
