@@ -168,6 +168,20 @@ class Camera:
             scale = float(sensor) / float(self.lens)
         return x / view, y / view, scale
 
+    def subpixel(self, dx: float, dy: float) -> Camera:
+        """The same camera with every ray moved by (dx, dy) pixels (x right, y up): a lens
+        shift, so filtered images can be built from pixel-centre renders.
+
+        >>> cam = Camera(position=(0, 0, 5), up=(0, 1, 0), resolution=(4, 4))
+        >>> o, d = cam.subpixel(1.0, 0.0).rays()
+        >>> bool(np.allclose(d[:, :-1], cam.rays()[1][:, 1:]))
+        True
+        """
+        fx, fy, _ = self._plane()
+        w, h = self.resolution
+        return self.replace(shift_x=self.shift_x + dx * fx / w,
+                            shift_y=self.shift_y + dy * fy / h)
+
     @property
     def fov_x(self) -> float:
         """Horizontal field of view in radians (perspective, without shift)."""

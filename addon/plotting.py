@@ -31,6 +31,9 @@ from .volume import Volume, as_volume
 
 #: Scattering events Cycles follows in lit figures.
 LIT_BOUNCES = 4
+#: Options of the reference caster's set-up (the rest are per-render options).
+_CASTER_SETUP = ("step", "preintegrated", "mode", "lut_size", "empty_space_skipping",
+                 "lighting")
 
 
 @dataclass
@@ -75,16 +78,29 @@ class Plot:
         return render(preset, scene=self.scene, resolution=resolution, samples=samples,
                       paths=paths, **changes)
 
-    def reference(self, background=(0.0, 0.0, 0.0), **options) -> np.ndarray:
+    def reference(self, background=(0.0, 0.0, 0.0), filtered: bool = False, filter_samples=5,
+                  **options) -> np.ndarray:
         """The numpy reference caster's image of the scene as Blender holds it: transfer
         function read back from the material (as Cycles tabulates it) and camera read back
-        from the scene."""
-        from .caster import raycast
+        from the scene. ``filtered=True`` applies the scene's pixel filter (as the
+        ``publication`` preset sets it) from ``filter_samples``² sub-pixel renders."""
+        from .caster import Raycaster
+        from .pixel_filter import filter_offsets
 
         tf, _, _ = read_material(self.object.data.materials[0])
         camera = read_camera(self.scene)
-        return raycast(self.volume, tf.tabulated(), camera, background=background,
-                       clip_planes=self.clip_planes, clip_box=self.clip_box, **options)
+        setup = {k: options.pop(k) for k in _CASTER_SETUP if k in options}
+        caster = Raycaster(self.volume, tf.tabulated(), clip_planes=self.clip_planes,
+                           clip_box=self.clip_box, **setup)
+        offsets = [(0.0, 0.0, 1.0)]
+        if filtered:
+            c = self.scene.cycles
+            offsets = filter_offsets(c.pixel_filter_type, c.filter_width, filter_samples)
+        image = None
+        for dx, dy, weight in offsets:
+            part = caster.render(camera.subpixel(dx, dy), background=background, **options)
+            image = part * weight if image is None else image + part * weight
+        return image
 
     def check(self, background=(0.0, 0.0, 0.0), **options):
         """Render the ``check`` preset and the reference caster; return their comparison

@@ -176,3 +176,15 @@ def test_two_field_plot_matches_reference(empty_scene, projection):
     assert c.rmse <= 1e-4, str(c)
     left, right = cycles[32, 20, :3], cycles[32, 44, :3]  # cold (blue) side, hot (red) side
     assert left[2] > left[0] and right[0] > right[2]
+
+
+def test_publication_filter_matches_the_filtered_reference(empty_scene):
+    """The anti-aliased preset against the caster averaged under the same pixel filter."""
+    volume, tf, _ = gaussian()
+    p = plot(volume, cmap=tf, projection="ORTHO", resolution=(32, 32))
+    cycles = p.render("publication", samples=64).rgba
+    step = 0.25 * min(volume.spacing)
+    filtered = compare(cycles, p.reference(filtered=True, step=step), ignore_alpha=True)
+    centres = compare(cycles, p.reference(step=step), ignore_alpha=True)
+    assert filtered.rmse <= 4e-4 and centres.rmse > 4 * filtered.rmse, (filtered.rmse,
+                                                                      centres.rmse)
