@@ -58,3 +58,11 @@ def test_no_camera_is_a_clear_error(gaussian_plot):
     bpy.context.scene.camera = None
     with pytest.raises(RenderError, match="no camera"):
         volplot.render("check")
+
+
+def test_white_background_equals_transparent_composited_over_white(gaussian_plot):
+    over_white = volplot.render("check", background=(1.0, 1.0, 1.0)).rgba
+    clear = volplot.render("check", background="transparent").rgba
+    composited = clear[..., :3] + (1 - clear[..., 3:]) * 1.0
+    np.testing.assert_allclose(over_white[..., :3], composited, atol=2e-4)
+    assert clear[..., 3].max() > 0.3 and clear[0, 0, 3] == 0
