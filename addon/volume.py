@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+from concurrent.futures import ThreadPoolExecutor
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -221,11 +222,11 @@ class Volume:
         target = np.int32 if self.is_labels else np.float32
         return np.ascontiguousarray(np.asarray(self.data[...]), dtype=target)
 
-    def slabs(self, slab_bytes: int = SLAB_BYTES):
+    def slabs(self, slab_bytes: int | None = None):
         """Yield ``(i0, block)``: writable C-contiguous x-slabs in the grid's dtype, bounded in
         size (OpenVDB's copyFromArray refuses read-only arrays such as memmap slices)."""
         target = np.int32 if self.is_labels else np.float32
-        for i0, block in _slabs(self.data, self.shape, slab_bytes):
+        for i0, block in _slabs(self.data, self.shape, slab_bytes or SLAB_BYTES):
             yield i0, np.require(block, target, ["C", "W"])
 
     def with_gradient_magnitude(self, name: str = "gradient_magnitude") -> Volume:
@@ -317,7 +318,7 @@ class _Scan:
         if not block.size:
             return
         vals = block
-        lo, hi = block.min(), block.max()  # NaN and ±Inf show up in the extremes
+        lo, hi = _extremes(block)  # NaN and ±Inf show up in the extremes
         if dtype.kind == "f" and not (np.isfinite(lo) and np.isfinite(hi)):
             finite = np.isfinite(block)
             self._record_bad(~finite, self.offset - block.shape[0])
@@ -380,6 +381,16 @@ class _Scan:
         return float(lo), float(hi)
 
 
+def _extremes(block: np.ndarray):
+    """(min, max); on large blocks the two reductions run on two threads (numpy releases
+    the GIL while reducing)."""
+    if block.size < 2**22:
+        return block.min(), block.max()
+    with ThreadPoolExecutor(2) as pool:
+        low = pool.submit(np.min, block)
+        return low.result(), block.max()
+
+
 def _nan_replacement(nan, background: float) -> float | None:
     if nan is None:
         return None
@@ -419,9 +430,9 @@ def _check_shape(a) -> tuple[int, int, int]:
     return shape
 
 
-def _slabs(a, shape, slab_bytes: int = SLAB_BYTES):
+def _slabs(a, shape, slab_bytes: int | None = None):
     per_x = max(1, shape[1] * shape[2] * 4)
-    step = max(1, slab_bytes // per_x)
+    step = max(1, (slab_bytes or SLAB_BYTES) // per_x)
     for i0 in range(0, shape[0], step):
         yield i0, np.asarray(a[i0:i0 + step])
 

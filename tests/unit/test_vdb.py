@@ -217,3 +217,25 @@ def test_background_round_trips_and_is_not_stored_as_data(tmp_path):
     back = read_vdb(tmp_path / "ct.vdb")
     assert back.background == -1000
     np.testing.assert_array_equal(back.data, a)
+
+
+def test_memmap_write_memory_is_bounded_by_the_slab(tmp_path, monkeypatch):
+    """A memmap 16× the slab size is checked and written with traced numpy memory of a few
+    slabs, never the whole array."""
+    import tracemalloc
+
+    from volplot import volume as volume_module
+
+    shape = (128, 128, 128)  # 8 MiB of float32
+    mm = np.lib.format.open_memmap(tmp_path / "big.npy", "w+", np.float32, shape)
+    mm[::4, ::4, ::4] = 1.0
+    mm.flush()
+    del mm
+    monkeypatch.setattr(volume_module, "SLAB_BYTES", 2**19)  # 0.5 MiB
+    tracemalloc.start()
+    v = Volume.from_array(np.load(tmp_path / "big.npy", mmap_mode="r"))
+    write_vdb(tmp_path / "big.vdb", v)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert peak < 8 * 2**20 / 4, peak
+    assert read_vdb(tmp_path / "big.vdb").data[::4, ::4, ::4].min() == 1.0
