@@ -3,6 +3,7 @@
 import h5py
 import numpy as np
 import pytest
+from marked import MARK, SHAPE, marked
 
 import volplot
 from volplot.errors import ReaderError
@@ -10,15 +11,6 @@ from volplot.readers import info, load
 from volplot.readers._common import LazyArray
 
 pytestmark = pytest.mark.unit
-
-SHAPE = (6, 5, 4)
-MARK = (4, 1, 2)
-
-
-def marked():
-    a = np.zeros(SHAPE, np.float32)
-    a[MARK] = 9
-    return a
 
 
 def test_hdf5_zyx_with_element_size(tmp_path):

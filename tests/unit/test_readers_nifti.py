@@ -5,20 +5,12 @@ import warnings
 import nibabel as nib
 import numpy as np
 import pytest
+from marked import MARK, SHAPE, marked
 
 from volplot.errors import ReaderError
 from volplot.readers import info, load
 
 pytestmark = pytest.mark.unit
-
-SHAPE = (6, 5, 4)
-MARK = (4, 1, 2)
-
-
-def marked(dtype=np.int16):
-    a = np.zeros(SHAPE, dtype)
-    a[MARK] = 9
-    return a
 
 
 def save(path, data, affine, units="mm"):
@@ -35,7 +27,7 @@ def world(affine, ijk):
 def test_diagonal_affine_with_flip_places_marker(tmp_path, suffix):
     affine = np.diag([-0.5, 0.7, 1.1, 1.0])
     affine[:3, 3] = (10, 2, 3)
-    save(tmp_path / f"a{suffix}", marked(), affine)
+    save(tmp_path / f"a{suffix}", marked(np.int16), affine)
     v = load(tmp_path / f"a{suffix}")
     assert v.spacing == pytest.approx((0.5, 0.7, 1.1)) and v.units == "mm"
     assert v.origin == pytest.approx((10 - 0.5 * 5, 2, 3))
@@ -48,7 +40,7 @@ def test_diagonal_affine_with_flip_places_marker(tmp_path, suffix):
 
 def test_axis_swap_and_micron_units(tmp_path):
     affine = np.array([[0, 0, 1.1, 5], [0.7, 0, 0, 6], [0, -0.5, 0, 7], [0, 0, 0, 1]])
-    save(tmp_path / "s.nii", marked(), affine, units="micron")
+    save(tmp_path / "s.nii", marked(np.int16), affine, units="micron")
     v = load(tmp_path / "s.nii")
     assert v.shape == (4, 6, 5) and v.units == "µm"
     assert v.spacing == pytest.approx((1.1, 0.7, 0.5))
@@ -59,7 +51,7 @@ def test_axis_swap_and_micron_units(tmp_path):
 def test_oblique_refused_unless_index(tmp_path):
     c, s = np.cos(0.3), np.sin(0.3)
     affine = np.array([[c, -s, 0, 1], [s, c, 0, 2], [0, 0, 2, 3], [0, 0, 0, 1]])
-    save(tmp_path / "o.nii", marked(), affine)
+    save(tmp_path / "o.nii", marked(np.int16), affine)
     with pytest.raises(ReaderError, match=r"o\.nii.*rotated.*oblique='index'"):
         load(tmp_path / "o.nii")
     with warnings.catch_warnings(record=True) as caught:
@@ -71,7 +63,7 @@ def test_oblique_refused_unless_index(tmp_path):
 
 
 def test_4d_nifti_is_a_list_and_scaling_applies(tmp_path):
-    data = np.stack([marked() * (t + 1) for t in range(3)], axis=-1)
+    data = np.stack([marked(np.int16) * (t + 1) for t in range(3)], axis=-1)
     img = nib.Nifti1Image(data, np.diag([0.5, 0.7, 1.1, 1]))
     img.header.set_slope_inter(2.0, 1.0)
     nib.save(img, str(tmp_path / "t.nii"))
@@ -84,7 +76,7 @@ def test_4d_nifti_is_a_list_and_scaling_applies(tmp_path):
 
 
 def test_corrupt_and_2d_nifti_refused(tmp_path):
-    save(tmp_path / "a.nii", marked(), np.eye(4))
+    save(tmp_path / "a.nii", marked(np.int16), np.eye(4))
     (tmp_path / "t.nii").write_bytes((tmp_path / "a.nii").read_bytes()[:400])
     with pytest.raises(ReaderError, match=r"t\.nii"):
         load(tmp_path / "t.nii")

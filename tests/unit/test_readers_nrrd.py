@@ -3,20 +3,12 @@
 import nrrd
 import numpy as np
 import pytest
+from marked import MARK, SHAPE, marked
 
 from volplot.errors import ReaderError
 from volplot.readers import info, load
 
 pytestmark = pytest.mark.unit
-
-SHAPE = (6, 5, 4)
-MARK = (4, 1, 2)
-
-
-def marked():
-    a = np.zeros(SHAPE, np.float32)
-    a[MARK] = 9
-    return a
 
 
 def test_nrrd_is_fastest_axis_first(tmp_path):

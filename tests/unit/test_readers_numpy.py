@@ -2,21 +2,13 @@
 
 import numpy as np
 import pytest
+from marked import MARK, SHAPE, marked
 
 import volplot
 from volplot.errors import ReaderError
 from volplot.readers import info, load
 
 pytestmark = pytest.mark.unit
-
-SHAPE = (6, 5, 4)
-MARK = (4, 1, 2)
-
-
-def marked(value=9.0):
-    a = np.zeros(SHAPE, np.float32)
-    a[MARK] = value
-    return a
 
 
 def test_npy_is_memory_mapped_and_placed(tmp_path):
@@ -73,7 +65,7 @@ def test_npy_2d_and_corrupt_files_refused(tmp_path):
 
 
 def test_4d_npy_is_a_time_series(tmp_path):
-    np.save(tmp_path / "s.npy", np.stack([marked(t + 1) for t in range(3)]))
+    np.save(tmp_path / "s.npy", np.stack([marked(value=t + 1) for t in range(3)]))
     frames = load(tmp_path / "s.npy")
     assert [f.data[MARK] for f in frames] == [1, 2, 3]
     assert [f.provenance["frame"] for f in frames] == [0, 1, 2]
@@ -82,7 +74,7 @@ def test_4d_npy_is_a_time_series(tmp_path):
 
 def test_glob_returns_frames_in_natural_order(tmp_path):
     for t in (1, 2, 10):
-        np.save(tmp_path / f"f{t}.npy", marked(t))
+        np.save(tmp_path / f"f{t}.npy", marked(value=t))
     frames = load(str(tmp_path / "f*.npy"))
     assert [float(f.data[MARK]) for f in frames] == [1, 2, 10]
     assert info(str(tmp_path / "f*.npy"))["files"][-1].endswith("f10.npy")

@@ -5,20 +5,12 @@ import warnings
 import numpy as np
 import pytest
 import pyvista as pv
+from marked import MARK, SHAPE, marked
 
 from volplot.errors import ReaderError
 from volplot.readers import info, load
 
 pytestmark = pytest.mark.unit
-
-SHAPE = (6, 5, 4)
-MARK = (4, 1, 2)
-
-
-def marked():
-    a = np.zeros(SHAPE, np.float32)
-    a[MARK] = 9
-    return a
 
 
 def image():

@@ -3,21 +3,13 @@
 import numpy as np
 import pytest
 import zarr
+from marked import MARK, SHAPE, marked
 
 import volplot
 from volplot.errors import ReaderError
 from volplot.readers import info, load
 
 pytestmark = pytest.mark.unit
-
-SHAPE = (6, 5, 4)
-MARK = (4, 1, 2)
-
-
-def marked():
-    a = np.zeros(SHAPE, np.float32)
-    a[MARK] = 9
-    return a
 
 
 def ome(path, data, axes, scale, translation, root_scale=None):
