@@ -22,12 +22,12 @@ def material_volume_settings(material) -> None:
     material.cycles.volume_interpolation = "LINEAR"
 
 
-def new_material(name: str):
-    """A material with a node tree (``use_nodes`` is implicit from Blender 5.0)."""
-    mat = bpy.data.materials.new(name)
-    if VERSION < (5, 0, 0):
-        mat.use_nodes = True
-    return mat
+def node_tree(idblock):
+    """The node tree of a material or world, switching nodes on where Blender < 5.0 has
+    them off by default."""
+    if VERSION < (5, 0, 0) and not idblock.use_nodes:
+        idblock.use_nodes = True
+    return idblock.node_tree
 
 
 def expose_bundled_modules() -> None:

@@ -118,7 +118,8 @@ def build_material(tf, grid: str, unit_distance: float, material=None, clip_plan
     """
     from .ramp_fit import MAX_STOPS, fit_ramp
 
-    mat = material or compat.new_material(f"volplot {grid}")
+    mat = material or bpy.data.materials.new(f"volplot {grid}")
+    compat.node_tree(mat)
     compat.material_volume_settings(mat)
     nodes, links = material_spec(tf, grid, unit_distance, clip_planes, clip_box, domain_box,
                                  mode)
@@ -375,7 +376,7 @@ def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings
 def _set_background(scene, background) -> None:
     world = scene.world or bpy.data.worlds.new("volplot world")
     scene.world = world
-    tree = world.node_tree
+    tree = compat.node_tree(world)
     transparent = isinstance(background, str)
     if transparent and background != "transparent":
         raise SceneError(f"background {background!r}: use an RGB triple or 'transparent'")
