@@ -14,12 +14,16 @@ comes after interpolation (post-classification) from a lookup table of σ and li
 with linear interpolation between ``lut_size`` entries spanning every value a sample can take
 (the data range and the background), built with ``tf.evaluate`` so the TF's own handling
 of values outside ``[vmin, vmax]`` is kept. Compositing is front to back (Eq. 6–7), all
-active rays of a tile advancing one step together (slice-based order); rays that leave
+active rays of a batch advancing one step together (slice-based order); rays that leave
 the box or pass ``early_termination`` opacity are dropped from the working set.
 
-Empty-space skipping uses 8³ blocks of the padded grid, each with the value range of its
-cells' corners (so trilinear support is covered); a block whose largest σ over that range is
-exactly 0 is jumped over, which leaves the image bit-identical.
+Empty-space skipping uses 2³ blocks of the padded grid, each with the value range of its
+cells' corners (so trilinear support is covered): a block is empty where its largest σ over
+that range is exactly 0, and each block keeps a lower bound on its Chebyshev distance to the
+nearest non-empty one (its reach). Each ray jumps over cubes of empty blocks to its first
+non-empty block (rays that meet none are culled) and again wherever a sample with σ = 0 lies
+in an empty block; the samples jumped over lie inside empty blocks by a margin far above the
+rounding of their positions, so the image is bit-identical to marching every step.
 
 Pre-integration (Engel et al. 2001) uses fixed steps of length ``step`` (the last one
 shorter), the value linear between the samples at both ends, and a table over (front, back)
@@ -41,6 +45,7 @@ value of the segment's opacity and premultiplied colour integrated with fine sub
 
 from __future__ import annotations
 
+import functools
 import os
 from concurrent.futures import ThreadPoolExecutor
 
@@ -50,8 +55,9 @@ from .errors import VolplotError
 from .transfer import ALPHA_MAX
 
 MODES = ("emission_absorption", "lit", "mip", "average")
-#: Largest opacity used before taking −ln(1 − α): keeps σ finite (27.6 per unit distance).
-_BLOCK = 8  # edge of an empty-space-skipping block, in cells
+_SHIFT = 1  # log2 of the edge of an empty-space-skipping block, in cells
+_BLOCK = 1 << _SHIFT
+_MARGIN = 1e-3  # cells: skipped samples keep this far inside empty blocks
 _PREINT_TABLE = 256  # pre-integration table size per axis
 _PREINT_SUB = 64  # sub-steps per segment when building the table
 
@@ -73,8 +79,9 @@ def raycast(volume, tf, camera, step=None, background=(0.0, 0.0, 0.0), early_ter
     gradient of the interpolated field, l ``light_direction`` pointing towards the light,
     default a headlight), 'mip' (TF colour of the largest value on the ray, alpha 1 where
     the ray meets the box) or 'average' (TF colour of the length-weighted mean value).
-    ``threads`` (default: all cores) render ``tile`` × ``tile`` pixel tiles concurrently;
-    the image does not depend on it. See the module docstring for the integration rule.
+    ``threads`` (default: all cores) each render one batch, every n-th diagonal of the grid of
+    ``tile`` × ``tile`` pixel tiles; the image depends on neither. See the module docstring
+    for the integration rule.
 
     >>> import numpy as np, volplot
     >>> from volplot.camera import Camera
@@ -163,21 +170,41 @@ class Raycaster:
 
     # ------------------------------------------------------------------ set-up
     def _block_grid(self, data, sigma):
-        """Per 8³ block of padded cells: True where σ is 0 for every value it can take."""
+        """Per block of padded cells: a lower bound on its Chebyshev distance in blocks to
+        the nearest block where σ can be non-zero (0 for those), and the block strides."""
         nb = -(-(self.n + 2) // _BLOCK)
         full = np.full(tuple(nb * _BLOCK + 1), self.background, np.float32)
         full[1:self.n[0] + 1, 1:self.n[1] + 1, 1:self.n[2] + 1] = data
         # block b owns cells [bB, bB + B) whose trilinear corners are [bB, bB + B]
-        win = np.lib.stride_tricks.sliding_window_view(full, (_BLOCK + 1,) * 3)
-        win = win[::_BLOCK, ::_BLOCK, ::_BLOCK]
-        bmin, bmax = win.min(axis=(3, 4, 5)), win.max(axis=(3, 4, 5))
+        bmin = bmax = full
+        for axis in range(3):
+            cut = [np.s_[:]] * 3
+            parts = []
+            for o in range(_BLOCK + 1):
+                cut[axis] = np.s_[o:o + nb[axis] * _BLOCK:_BLOCK]
+                parts.append(tuple(cut))
+            bmin = functools.reduce(np.minimum, [bmin[c] for c in parts])
+            bmax = functools.reduce(np.maximum, [bmax[c] for c in parts])
         n = len(sigma)
         scale = (n - 1) / (self.hi - self.lo) if self.hi > self.lo else 0.0
         j0 = np.clip(np.floor((bmin - self.lo) * scale).astype(np.int64) - 1, 0, n - 1)
         j1 = np.clip(np.floor((bmax - self.lo) * scale).astype(np.int64) + 2, 0, n - 1)
         nonzero = np.concatenate([[0], np.cumsum(sigma > 0)])
-        empty = (nonzero[j1 + 1] - nonzero[j0]) == 0
-        return np.ascontiguousarray(empty).ravel(), (int(nb[1]) * int(nb[2]), int(nb[2]))
+        near = (nonzero[j1 + 1] - nonzero[j0]) > 0  # then: within `radius` of such a block
+        reach = np.full(near.shape, 0 if near.any() else 255, np.uint8)
+        radius = 0
+        while near.any() and not near.all() and radius < 254:
+            reach[~near] = radius + 1
+            shift = min(1 if radius < 16 else radius // 2, 254 - radius)  # exact up to 16
+            for axis in range(3):  # grow the cubes around the blocks by `shift`
+                grown = near.copy()
+                a, b = [np.s_[:]] * 3, [np.s_[:]] * 3
+                a[axis], b[axis] = np.s_[shift:], np.s_[:-shift]
+                grown[tuple(a)] |= near[tuple(b)]
+                grown[tuple(b)] |= near[tuple(a)]
+                near = grown
+            radius += shift
+        return reach.ravel(), (int(nb[1]) * int(nb[2]), int(nb[2]))
 
     # ------------------------------------------------------------------ render
     def render(self, camera, background=(0.0, 0.0, 0.0), early_termination=0.99,
@@ -200,55 +227,58 @@ class Raycaster:
         origins, dirs = camera.rays()
         h, w = origins.shape[:2]
         tmax = (camera.clip_end - camera.clip_start) / np.maximum(dirs @ camera.forward, 1e-12)
-        image = np.zeros((h, w, 4), np.float32)
+        image = np.zeros((4, h * w), np.float32)
         tile = max(int(tile), 1)
-        boxes = [(r, c) for r in range(0, h, tile) for c in range(0, w, tile)]
+        # each thread renders one batch: the tiles on every n-th diagonal of the tile grid
+        diagonal = (np.arange(h)[:, None] // tile + np.arange(w)[None, :] // tile).ravel()
+        n = max(min(int(threads or os.cpu_count() or 1), int(diagonal.max()) + 1), 1)
+        batches = [np.flatnonzero(diagonal % n == g) for g in range(n)]
+        # rays as (3, N) rows: long inner loops for every per-axis operation
+        origins, dirs = (np.ascontiguousarray(x.reshape(-1, 3).T) for x in (origins, dirs))
+        tmax = tmax.reshape(-1)
 
-        def work(box):
-            r, c = box
-            sl = (slice(r, r + tile), slice(c, c + tile))
-            o, d, t = origins[sl], dirs[sl], tmax[sl]
-            rgb, a = self._tile(o.reshape(-1, 3), d.reshape(-1, 3), t.reshape(-1), thr, light)
-            shape = o.shape[:2]
-            image[sl + (slice(0, 3),)] = (rgb + (1.0 - a)[:, None] * bg).reshape(shape + (3,))
-            image[sl + (3,)] = a.reshape(shape)
+        def work(px):
+            o, d = origins.take(px, axis=1), dirs.take(px, axis=1)
+            rgb, a = self._tile(o, d, tmax[px], thr, light)
+            image[:3, px] = rgb + (1.0 - a) * bg[:, None]
+            image[3, px] = a
 
-        nthreads = threads or os.cpu_count() or 1
-        if nthreads == 1 or len(boxes) == 1:
-            for b in boxes:
-                work(b)
+        if n == 1:
+            work(batches[0])
         else:
-            with ThreadPoolExecutor(max_workers=int(nthreads)) as pool:
-                list(pool.map(work, boxes))
-        return image
+            with ThreadPoolExecutor(max_workers=n) as pool:
+                list(pool.map(work, batches))
+        return np.ascontiguousarray(image.T).reshape(h, w, 4)
 
     def _tile(self, o, d, tmax, thr, light):
-        """Composite the rays ``o + t·d`` (world, unit d): returns rgb (N, 3), alpha (N,)."""
-        rgb = np.zeros((len(o), 3), np.float32)
-        alpha = np.zeros(len(o), np.float32)
-        oq = (o - self.origin) / self.spacing + 1.0  # padded index space
-        dq = d / self.spacing
+        """Composite the rays ``o + t·d`` (world, unit d, both (3, N)): returns rgb (3, N),
+        alpha (N,)."""
+        rgb = np.zeros((3, o.shape[1]), np.float32)
+        alpha = np.zeros(o.shape[1], np.float32)
+        oq = (o - self.origin[:, None]) / self.spacing[:, None] + 1.0  # padded index space
+        dq = d / self.spacing[:, None]
         t0, t1 = _slab(oq, dq, self.n + 1.0)
         t0 = np.maximum(t0, 0.0)
         t1 = np.minimum(t1, tmax)
         hit = np.flatnonzero(t1 > t0)
         if hit.size == 0:
             return rgb, alpha
-        oq, dq, t0, t1, d = oq[hit], dq[hit], t0[hit], t1[hit], d[hit]
-        lights = -d if light is None else np.broadcast_to(light, d.shape)
+        oq, dq, d = (x.take(hit, axis=1) for x in (oq, dq, d))
+        t0, t1 = t0[hit], t1[hit]
+        lights = -d if light is None else np.broadcast_to(light[:, None], d.shape)
         if self.preintegrated:
             c, a = self._march_preint(oq, dq, t0, t1, thr)
         else:
             c, a = self._march(oq, dq, t0, t1, thr, -d, lights)
-        rgb[hit] = c
+        rgb[:, hit] = c
         alpha[hit] = a
         return rgb, alpha
 
     # ------------------------------------------------------------------ sampling
     def _sample(self, grid, q):
         """Trilinear value at padded index positions q (3, N), float32."""
-        frac, whole = np.modf(q)
-        i = whole.astype(np.int32)
+        i = q.astype(np.int32)  # truncation as np.modf (floor for q ≥ 0); q − i is exact
+        frac = q - i
         return _trilinear(grid, self.strides, i, frac), i, frac
 
     def _inside(self, q):
@@ -261,12 +291,14 @@ class Raycaster:
     def _lut(self, s, lo, hi):
         n = self.lut_size
         t = (s - np.float32(lo)) * np.float32((n - 2) / (hi - lo) if hi > lo else 0.0)
-        np.clip(t, 0.0, n - 2.0, out=t)
-        frac, whole = np.modf(t)
-        return whole.astype(np.int32), frac
+        np.minimum(np.maximum(t, 0.0, out=t), n - 2.0, out=t)
+        j = t.astype(np.int32)
+        t -= j.astype(np.float32)
+        return j, t
 
-    def _extinction(self, q, i, fr, s):
-        """σ at the samples (after gradient ramp and clipping)."""
+    def _classify(self, q, i, fr, s, view, lights):
+        """σ (after gradient ramp and clipping) and linear colour rows (shaded in 'lit'
+        mode) at the samples."""
         j, f = self._lut(s, self.lo, self.hi)
         sigma = _lerp_pair(self.sigma_lut, j, f)
         if self.ramp is not None:
@@ -276,18 +308,15 @@ class Raycaster:
             sigma = (-np.log1p(-a.astype(float)) / self.unit_distance).astype(np.float32)
         if self.clips:
             sigma *= self._inside(q)
-        return sigma, j, f
-
-    def _emission(self, q, i, fr, j, f, view, lights):
-        if self.colour is not None:
+        if self.colour is None:
+            c = [_lerp_pair(ch, j, f) for ch in self.rgb_lut]
+        else:
             grid, clo, chi, lut = self.colour
             j, f = self._lut(_trilinear(grid, self.strides, i, fr), clo, chi)
-        else:
-            lut = self.rgb_lut
-        c = np.stack([_lerp_pair(ch, j, f) for ch in lut])
+            c = [_lerp_pair(ch, j, f) for ch in lut]
         if self.mode == "lit":
-            c = self._shade(q, c, view, lights)
-        return c
+            c = self._shade(q, np.asarray(c), view, lights)
+        return sigma, c
 
     def _shade(self, q, c, view, lights):
         ka, kd, ks, shininess = self.lighting
@@ -302,12 +331,12 @@ class Raycaster:
         norm = np.sqrt((grad * grad).sum(0))
         flat = norm <= 1e-30
         nrm = grad / np.where(flat, 1.0, norm)
-        ndl = np.abs((nrm * lights.T).sum(0))
+        ndl = np.abs((nrm * lights).sum(0))
         ndl[flat] = 1.0
         shade = ka + kd * ndl
         out = c * shade.astype(np.float32)
         if ks:
-            half = lights.T + view.T
+            half = lights + view
             half /= np.linalg.norm(half, axis=0, keepdims=True)
             ndh = np.abs((nrm * half).sum(0))
             ndh[flat] = 1.0
@@ -321,29 +350,57 @@ class Raycaster:
         steps = np.ceil((t1 - t0) / self.step - 1e-9).astype(np.int32)
         np.maximum(steps, 1, out=steps)
         h = (t1 - t0) / steps
-        p0 = (oq + (t0 + 0.5 * h)[:, None] * dq).T.astype(np.float32)
-        dp = (h[:, None] * dq).T.astype(np.float32)
+        # float32 start and step per ray; sample k is p0 + k·dp evaluated in float64
+        p0 = (oq + (t0 + 0.5 * h) * dq).astype(np.float32).astype(float)
+        dp = (h * dq).astype(np.float32).astype(float)
         hq = h.astype(np.float32)
         ids = np.arange(n_rays)
         k = np.zeros(n_rays, np.int32)
-        color = np.zeros((3, n_rays), np.float32)
-        acc = np.zeros(n_rays, np.float32)
+        with np.errstate(divide="ignore"):
+            inv = np.where(dp != 0, 1.0 / dp, 1e300)  # for skipping
+        skip = self.blocks is not None
+        if skip:  # start in the first non-empty block; cull the rays that meet none
+            k = self._enter(p0, dp, inv, steps)
+            ids = np.flatnonzero(k < steps)
+            k, steps, hq = k[ids], steps[ids], hq[ids]
+            p0, dp, inv = (x.take(ids, axis=1) for x in (p0, dp, inv))
+        k, last = k.astype(float), (steps - 1).astype(float)  # float64: exact, no casts
+        mode = self.mode
+        composite = mode not in ("mip", "average")
+        color = np.zeros((3, len(ids)), np.float32)
+        acc = np.full(len(ids), -np.inf if mode == "mip" else 0.0, np.float32)
+        weight = np.zeros(len(ids), np.float32)  # 'average': sampled length
         out_c = np.zeros((3, n_rays), np.float32)
         out_a = np.zeros(n_rays, np.float32)
-        mode = self.mode
-        if mode == "mip":
-            acc.fill(-np.inf)
-        weight = np.zeros(n_rays, np.float32)  # 'average': sampled length
-        blocks = self.blocks
+        live = np.ones(len(ids), bool)  # a ray stays stopped until the next compaction
         since = 0
         while len(ids):
-            kc = np.minimum(k, steps - 1)  # finished rays sample their last point, masked
-            q = p0 + kc * dp
+            q = np.minimum(k, last) * dp  # finished rays sample their last point, masked
+            q += p0
             s, i, fr = self._sample(self.grid, q)
-            live = k < steps
-            if mode not in ("mip", "average"):
-                live &= acc < thr  # a ray stays stopped until the next compaction
-            if mode in ("mip", "average"):
+            if composite:
+                vl = (view[:, ids], lights[:, ids]) if mode == "lit" else (None, None)
+                sigma, emitted = self._classify(q, i, fr, s, *vl)
+                a = np.multiply(sigma, -hq)
+                np.expm1(a, out=a)  # −α
+                wgt = acc - np.float32(1.0)
+                wgt *= a
+                wgt *= live
+                for ch, c in zip(color, emitted):
+                    ch += wgt * c
+                acc += wgt
+                live &= acc < thr
+                k += 1
+                if skip:  # σ = 0 here: maybe the start of empty space
+                    e = np.flatnonzero(a == 0)
+                    b = i.take(e, axis=1) >> _SHIFT
+                    r = self._reach(b)
+                    go = np.flatnonzero(r)
+                    if go.size:
+                        e = e[go]
+                        k[e] += self._exit_steps(q.take(e, axis=1), b.take(go, axis=1), r[go],
+                                                 inv.take(e, axis=1)) - 1
+            else:
                 ok = live if not self.clips else live & self._inside(q)
                 if mode == "mip":
                     np.maximum(acc, np.where(ok, s, -np.inf), out=acc)
@@ -351,62 +408,68 @@ class Raycaster:
                     acc += np.where(ok, s * hq, 0.0)
                     weight += np.where(ok, hq, 0.0)
                 k += 1
-            else:
-                sigma, j, f = self._extinction(q, i, fr, s)
-                a = -np.expm1(-sigma * hq)
-                a *= live
-                wgt = (1.0 - acc) * a
-                vl = (view[ids], lights[ids]) if mode == "lit" else (None, None)
-                color += wgt * self._emission(q, i, fr, j, f, *vl)
-                acc += wgt
-                live &= acc < thr
-                if blocks is not None:
-                    k += self._skip(blocks, q, i, dp, hq, live)
-                else:
-                    k += 1
-            live &= k < steps
+            live &= k <= last
             since += 1
-            dead = len(ids) - int(np.count_nonzero(live))
-            if dead and (dead * 8 >= len(ids) or since >= 8 or dead == len(ids)):
-                gone = ~live
-                out_c[:, ids[gone]] = color[:, gone]
+            n_live = int(np.count_nonzero(live))
+            if n_live < len(ids) and (8 * n_live <= 7 * len(ids) or since >= 8 or not n_live):
+                gone = np.flatnonzero(~live)
+                out_c[:, ids[gone]] = color.take(gone, axis=1)
                 out_a[ids[gone]] = acc[gone]
                 if mode == "average":
-                    weight_out = weight[gone]
-                    out_a[ids[gone]] = np.where(weight_out > 0, acc[gone] / np.maximum(
-                        weight_out, 1e-30), -np.inf)
+                    w = weight[gone]
+                    out_a[ids[gone]] = np.where(w > 0, acc[gone] / np.maximum(w, 1e-30), -np.inf)
                 keep = np.flatnonzero(live)
-                ids, k, steps, hq = ids[keep], k[keep], steps[keep], hq[keep]
-                p0, dp, color, acc = p0[:, keep], dp[:, keep], color[:, keep], acc[keep]
-                weight = weight[keep]
+                ids, k, last, hq, acc, weight = (x[keep] for x in (ids, k, last, hq, acc, weight))
+                p0, dp, inv, color = (x.take(keep, axis=1) for x in (p0, dp, inv, color))
+                live = np.ones(len(ids), bool)
                 since = 0
-        if mode in ("mip", "average"):
+        if not composite:
             return self._project_value(out_a)
-        return out_c.T, out_a
+        return out_c, out_a
 
-    def _skip(self, blocks, q, i, dp, hq, live):
-        """Steps to advance: 1, or past the rest of an empty block (a full step of margin)."""
-        empty, (bx, by) = blocks
-        b = i >> 3
-        idx = b[0] * bx + b[1] * by + b[2]
-        e = np.flatnonzero(empty.take(idx) & live)
-        adv = np.ones(len(hq), np.int32)
-        if e.size:
-            qe, de = q[:, e], dp[:, e]  # de: one step in padded index units
-            lo = (b[:, e] * _BLOCK).astype(np.float32)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                exit_ = np.where(de > 0, (lo + _BLOCK - qe) / de,
-                                 np.where(de < 0, (lo - qe) / de, np.inf))
-            n_steps = np.ceil(np.min(exit_, axis=0)) - 1.0  # in steps from this sample
-            adv[e] = np.maximum(np.minimum(n_steps, 2**30), 1).astype(np.int32)
-        return adv
+    def _reach(self, b):
+        """Reach of the blocks at block coordinates b (3, N)."""
+        reach, (bx, by) = self.blocks
+        idx = b[0] * bx
+        idx += b[1] * by
+        idx += b[2]
+        return reach.take(idx)
+
+    def _exit_steps(self, q, b, r, inv):
+        """Steps from the samples q (3, N) in block b to the first sample past the cube of
+        blocks within reach r > 0 of b, shrunk by a margin far above the rounding of q:
+        every sample skipped has σ = 0. inv: 1/step per axis (1e300 where the step is 0)."""
+        hi = (b + r) * _BLOCK - _MARGIN
+        t = np.where(inv > 0, hi, (b - r + 1) * _BLOCK + _MARGIN)
+        t -= q
+        t *= inv
+        out = np.minimum(t[0], t[1], out=t[0])
+        np.minimum(out, t[2], out=out)
+        np.ceil(out, out=out)
+        return np.clip(out, 1, 2**30, out=out).astype(np.int32)
+
+    def _enter(self, p0, dp, inv, steps):
+        """First sample of each ray in a block where σ can be non-zero (≥ steps: none)."""
+        k = np.zeros(len(steps), np.int32)
+        ids, kk, st, q = np.arange(len(steps)), k, steps, p0
+        while ids.size:  # the rays not yet known to be in a non-empty block or past the end
+            b = q.astype(np.int32) >> _SHIFT
+            r = self._reach(b)
+            go = np.flatnonzero((r > 0) & (kk < st))
+            ids, kk, st, r = ids[go], kk[go], st[go], r[go]
+            p0, dp, inv, q, b = (x.take(go, axis=1) for x in (p0, dp, inv, q, b))
+            kk += self._exit_steps(q, b, r, inv)
+            k[ids] = kk
+            q = np.minimum(kk, st - 1) * dp
+            q += p0
+        return k
 
     def _project_value(self, values):
         hit = np.isfinite(values)
-        rgb = np.zeros((len(values), 3), np.float32)
+        rgb = np.zeros((3, len(values)), np.float32)
         if hit.any():
             c = np.asarray(self.tf.evaluate(values[hit].astype(float))[0], float)
-            rgb[hit] = np.broadcast_to(c, (int(hit.sum()), 3))
+            rgb[:, hit] = np.broadcast_to(c, (int(hit.sum()), 3)).T
         return rgb, hit.astype(np.float32)
 
     def _march_preint(self, oq, dq, t0, t1, thr):
@@ -416,9 +479,9 @@ class Raycaster:
         length = t1 - t0
         steps = np.maximum(np.ceil(length / self.step - 1e-9).astype(np.int32), 1)
         last = (length - (steps - 1) * self.step).astype(np.float32)
-        base = (oq + t0[:, None] * dq).T.astype(np.float32)
-        dp = (self.step * dq).T.astype(np.float32)
-        end = (oq + t1[:, None] * dq).T.astype(np.float32)
+        base = (oq + t0 * dq).astype(np.float32)
+        dp = (self.step * dq).astype(np.float32)
+        end = (oq + t1 * dq).astype(np.float32)
         ids = np.arange(n_rays)
         k = np.zeros(n_rays, np.int32)
         color = np.zeros((3, n_rays), np.float32)
@@ -434,9 +497,9 @@ class Raycaster:
             back = self._sample(self.grid, qb)[0]
             x = np.clip((front - np.float32(lo)) * scale, 0, p - 1.0001)
             y = np.clip((back - np.float32(lo)) * scale, 0, p - 1.0001)
-            fx, ix = np.modf(x)
-            fy, iy = np.modf(y)
-            cell = ix.astype(np.int32) * p + iy.astype(np.int32)
+            ix, iy = x.astype(np.int32), y.astype(np.int32)
+            fx, fy = x - ix.astype(np.float32), y - iy.astype(np.float32)
+            cell = ix * p + iy
             a = _bilinear(tab_a, cell, p, fx, fy)
             c = np.stack([_bilinear(t, cell, p, fx, fy) for t in tab_c])
             if is_last.any():  # a shorter last segment: the same profile, scaled length
@@ -463,7 +526,7 @@ class Raycaster:
                     front[keep]
                 base, dp, end = base[:, keep], dp[:, keep], end[:, keep]
                 color, acc = color[:, keep], acc[keep]
-        return out_c.T, out_a
+        return out_c, out_a
 
 
 # ---------------------------------------------------------------------- helpers
@@ -489,7 +552,7 @@ def _trilinear(grid, strides, i, frac):
     base += i[2]
     out = []
     for off in (0, sy, sx, sx + sy):
-        v = grid.take(base + off if off else base)
+        v = grid.take(base + off if off else base, mode="clip")  # indices are in range
         r = v.real
         z = v.imag - r
         z *= fz
@@ -518,7 +581,7 @@ def _pairs(table):
 
 
 def _lerp_pair(table, j, f):
-    v = table.take(j)
+    v = table.take(j, mode="clip")
     r = v.real
     out = v.imag - r
     out *= f
@@ -561,15 +624,23 @@ def _field(volume, name):
 
 
 def _slab(oq, dq, top):
-    """Entry and exit distances of rays through the box [0, top] (padded index space)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ta = (0.0 - oq) / dq
-        tb = (top - oq) / dq
-    flat = dq == 0
-    inside = (oq >= 0) & (oq <= top)
-    near = np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(ta, tb))
-    far = np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(ta, tb))
-    return near.max(axis=1), far.min(axis=1)
+    """Entry and exit distances of rays (3, N) through the box [0, top] (padded index space)."""
+    near = np.full(oq.shape[1], -np.inf)
+    far = np.full(oq.shape[1], np.inf)
+    for axis in range(3):
+        o, d = oq[axis], dq[axis]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ta = (0.0 - o) / d
+            tb = (top[axis] - o) / d
+        lo, hi = np.minimum(ta, tb), np.maximum(ta, tb)
+        flat = np.flatnonzero(d == 0)
+        if flat.size:  # parallel to the slab: all or nothing
+            inside = (o[flat] >= 0) & (o[flat] <= top[axis])
+            lo[flat] = np.where(inside, -np.inf, np.inf)
+            hi[flat] = np.where(inside, np.inf, -np.inf)
+        np.maximum(near, lo, out=near)
+        np.minimum(far, hi, out=far)
+    return near, far
 
 
 def _clip_halfspaces(planes, box, origin, spacing):

@@ -217,8 +217,28 @@ def test_empty_space_skipping_threads_and_tiles_give_identical_images():
     assert np.array_equal(ref, raycast(vol, PAPER_TF, cam, empty_space_skipping=True, threads=1))
     assert np.array_equal(ref, raycast(vol, PAPER_TF, cam, threads=2, tile=16))
     rc = Raycaster(vol, PAPER_TF)
-    empty, _ = rc.blocks
-    assert 0 < empty.sum() < empty.size  # the test exercises skipping
+    reach, _ = rc.blocks
+    assert 0 < np.count_nonzero(reach) < reach.size  # the test exercises skipping
+
+
+def test_block_reach_is_a_lower_bound_on_the_distance_to_non_empty_blocks():
+    rc = Raycaster(paper_volume(), PAPER_TF)
+    reach, (bx, by) = rc.blocks
+    grid = reach.reshape(-1, bx // by, by).astype(int)
+    near = np.argwhere(grid == 0)
+    cells = np.argwhere(grid >= 0)
+    dist = np.abs(cells[:, None, :] - near[None, :, :]).max(-1).min(1)  # Chebyshev
+    assert np.all(grid.ravel() <= dist) and grid.max() > 1
+
+
+def test_empty_space_skipping_is_exact_for_axis_parallel_rays_and_a_camera_inside():
+    vol = paper_volume()
+    inside = Camera(position=(0.1, -0.2, 0.05), target=(1, 1, 1), projection="PERSP",
+                    resolution=(24, 20))
+    for cam in (ortho_down_z(vol, 24, 2.2), paper_camera(24, "ORTHO"), inside):
+        for step in (None, 0.0123):
+            ref = raycast(vol, PAPER_TF, cam, step=step, empty_space_skipping=False)
+            assert np.array_equal(ref, raycast(vol, PAPER_TF, cam, step=step))
 
 
 def test_clip_plane_removes_exactly_half_of_a_symmetric_blob():
