@@ -21,12 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import VolplotError
-
-
-class CameraError(VolplotError, ValueError):
-    """A camera that cannot be built as given (degenerate view, unknown option)."""
-
+from .errors import CameraError
 
 _PROJECTIONS = ("PERSP", "ORTHO")
 _FITS = ("AUTO", "HORIZONTAL", "VERTICAL")

@@ -21,6 +21,10 @@ class VDBError(VolplotError, OSError):
     """An OpenVDB file or module problem."""
 
 
+class CameraError(VolplotError, ValueError):
+    """A camera that cannot be built as given (degenerate view, unknown option)."""
+
+
 class SceneError(VolplotError, RuntimeError):
     """A Blender scene that cannot be built or read back as asked."""
 

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from volplot.camera import Camera, CameraError, turntable
+from volplot.camera import Camera, turntable
+from volplot.errors import CameraError
 
 pytestmark = pytest.mark.unit
 
