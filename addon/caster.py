@@ -125,7 +125,13 @@ class Raycaster:
                  empty_space_skipping=True, lighting=(0.3, 0.7, 0.0, 32.0)):
         if mode not in MODES:
             raise VolplotError(f"mode {mode!r} is not one of {MODES}")
-        data = np.asarray(volume.array(), dtype=np.float32)
+        ud = getattr(tf, "unit_distance", None)
+        self.unit_distance = float(ud) if ud is not None else float(volume.default_unit_distance)
+        self.emission = None
+        if getattr(volume, "is_labels", False):
+            data, self.emission, tf = _label_fields(volume, tf, self.unit_distance)
+        else:
+            data = np.asarray(volume.array(), dtype=np.float32)
         self.mode = mode
         self.n = np.array(data.shape)
         self.spacing = np.asarray(volume.spacing, float)
@@ -133,11 +139,9 @@ class Raycaster:
         self.step = float(step) if step is not None else 0.5 * float(self.spacing.min())
         if not self.step > 0:
             raise VolplotError(f"step must be positive, got {step!r}")
-        ud = getattr(tf, "unit_distance", None)
-        self.unit_distance = float(ud) if ud is not None else float(volume.default_unit_distance)
         self.tf = tf
         self.lighting = tuple(float(x) for x in lighting)
-        self.background = float(getattr(volume, "background", 0.0))
+        self.background = 0.0 if self.emission else float(getattr(volume, "background", 0.0))
         self.grid, self.strides = _pair_grid(data, self.background)
         self.lo, self.hi = _sample_range(data, self.background)
         self.lut_size = max(int(lut_size), 2)
@@ -159,7 +163,8 @@ class Raycaster:
         self.clips = _clip_halfspaces(clip_planes, clip_box, self.origin, self.spacing)
         self.preintegrated = bool(preintegrated)
         if self.preintegrated:
-            if mode != "emission_absorption" or self.ramp is not None or self.colour is not None:
+            if (mode != "emission_absorption" or self.ramp is not None
+                    or self.colour is not None or self.emission is not None):
                 raise VolplotError("preintegrated=True supports mode='emission_absorption' "
                                    "with a 1-D transfer function only; turn it off for 'lit', "
                                    "'mip', 'average', gradient ramps and colour fields")
@@ -308,7 +313,11 @@ class Raycaster:
             sigma = (-np.log1p(-a.astype(float)) / self.unit_distance).astype(np.float32)
         if self.clips:
             sigma *= self._inside(q)
-        if self.colour is None:
+        if self.emission is not None:  # label maps: colour = Σ c_k σ_k [k] / Σ σ_k [k]
+            raw = _lerp_pair(self.sigma_lut, j, f)
+            inv = np.divide(1.0, raw, out=np.zeros_like(raw), where=raw > 0)
+            c = [_trilinear(e, self.strides, i, fr) * inv for e in self.emission]
+        elif self.colour is None:
             c = [_lerp_pair(ch, j, f) for ch in self.rgb_lut]
         else:
             grid, clo, chi, lut = self.colour
@@ -612,6 +621,38 @@ def _tables(tf, lo, hi, n, unit_distance):
     alpha = np.clip(np.broadcast_to(np.asarray(alpha, float), (n - 1,)), 0.0, ALPHA_MAX)
     sigma = -np.log1p(-alpha) / unit_distance
     return sigma, np.ascontiguousarray(rgb), alpha
+
+
+class _Extinction:
+    """A stand-in transfer function whose extinction is the sample value itself."""
+
+    def __init__(self, unit_distance):
+        self.unit_distance = unit_distance
+
+    def evaluate(self, s):
+        s = np.asarray(s, float)
+        return np.zeros(s.shape + (3,)), -np.expm1(-s * self.unit_distance)
+
+
+def _label_fields(volume, tf, unit_distance):
+    """Label maps as Cycles renders them (volplot.material.labels_spec): extinction
+    S = Σ σ_k·[label = k] and emission E = Σ c_k σ_k·[label = k], both trilinear in the
+    class indicators. Returns (S, the three E channels as pair grids, a TF with σ(s) = s)."""
+    from .material import CLASS_GRID
+
+    data = np.asarray(volume.array())
+    total = np.zeros(data.shape, np.float32)
+    emission = np.zeros((3,) + data.shape, np.float32)
+    for k in np.unique(data):
+        name = CLASS_GRID.format(int(k))
+        if name not in volume.fields:
+            continue
+        sigma = float(tf.extinction(np.float64(k), unit_distance))
+        rgb = np.asarray(tf.evaluate(np.float64(k))[0], np.float32)
+        ind = np.asarray(volume.fields[name], np.float32) * np.float32(sigma)
+        total += ind
+        emission += rgb[:, None, None, None] * ind
+    return total, [_pair_grid(e)[0] for e in emission], _Extinction(unit_distance)
 
 
 def _field(volume, name):

@@ -252,3 +252,71 @@ FRAMES = {
     "clip": "Clipping (inside test)",
     "medium": "4 Emission–absorption medium",
 }
+
+
+#: Grid name of the indicator of label class ``k`` (1 inside the class, 0 elsewhere).
+CLASS_GRID = "class_{}"
+
+
+def labels_spec(classes, unit_distance: float, clip_planes=(), clip_box=None
+                ) -> tuple[list, list]:
+    """A label map as data: each visible class ``(value, rgb_linear, alpha)`` reads its own
+    indicator grid, so the trilinear fall-off between two classes never passes through the
+    colours of the classes numbered in between. Per class k: extinction σ_k·[label = k]
+    with σ_k = −ln(1 − α_k)/d and emission c_k·σ_k·[label = k]; the absorption is their sum.
+    """
+    if not unit_distance > 0 or not np.isfinite(unit_distance):
+        raise SceneError(f"unit distance must be positive, got {unit_distance}")
+    if not classes:
+        raise SceneError("a label map needs at least one visible class (opacity > 0)")
+    nodes = [
+        dict(name="unit_distance", type="ShaderNodeValue", label="Opacity unit distance d",
+             loc=(-1300, 300), frame="extinction", outputs={0: float(unit_distance)}),
+        dict(name="absorption", type="ShaderNodeVolumeAbsorption", label="Absorption Σσ_k",
+             loc=(900, -300), frame="medium", inputs={"Color": (0.0, 0.0, 0.0, 1.0)}),
+        dict(name="output", type="ShaderNodeOutputMaterial", label="Output", loc=(1300, 0)),
+    ]
+    links = []
+    clips = _clip_nodes(clip_planes, clip_box)
+    if clips:
+        mask_nodes, mask_links, mask = clips
+        nodes += mask_nodes
+        links += mask_links
+    shader, total = ("absorption", 0), None
+    for i, (value, rgb, alpha) in enumerate(classes):
+        k, y = int(value), 200 - 220 * i
+        sigma = -math.log1p(-min(float(alpha), ALPHA_MAX)) / unit_distance
+        name = f"class.{k}"
+        nodes += [
+            dict(name=f"{name}.attribute", type="ShaderNodeAttribute",
+                 label=f"Grid '{CLASS_GRID.format(k)}'", loc=(-1100, y), frame="sample",
+                 props={"attribute_type": "GEOMETRY", "attribute_name": CLASS_GRID.format(k)}),
+            # min(·, 1) changes nothing on an indicator but keeps the lookup deterministic
+            _math(f"{name}.indicator", "MINIMUM", f"[label = {k}]", (-900, y), "classify",
+                  **{"1": 1.0}),
+            _math(f"{name}.sigma", "MULTIPLY", f"σ_{k} = {sigma:.4g} (α {float(alpha):.3g})",
+                  (-700, y), "extinction", **{"1": sigma}),
+            dict(name=f"{name}.emission", type="ShaderNodeEmission",
+                 label=f"Class {k} emission c·σ", loc=(500, y), frame="medium",
+                 inputs={"Color": (*(float(c) for c in rgb), 1.0)}),
+            dict(name=f"{name}.add", type="ShaderNodeAddShader", label=f"+ class {k}",
+                 loc=(700, y), frame="medium"),
+        ]
+        links += [(f"{name}.attribute", "Fac", f"{name}.indicator", 0),
+                  (f"{name}.indicator", 0, f"{name}.sigma", 0)]
+        out = (f"{name}.sigma", 0)
+        if clips:
+            nodes.append(_math(f"{name}.clipped", "MULTIPLY", "× inside", (-500, y), "clip"))
+            links += [(*out, f"{name}.clipped", 0), (*mask, f"{name}.clipped", 1)]
+            out = (f"{name}.clipped", 0)
+        links += [(*out, f"{name}.emission", "Strength"), (*shader, f"{name}.add", 0),
+                  (f"{name}.emission", 0, f"{name}.add", 1)]
+        shader = (f"{name}.add", 0)
+        if total is None:
+            total = out
+        else:
+            nodes.append(_math(f"sigma.sum.{k}", "ADD", "Σσ", (100, y), "extinction"))
+            links += [(*total, f"sigma.sum.{k}", 0), (*out, f"sigma.sum.{k}", 1)]
+            total = (f"sigma.sum.{k}", 0)
+    links += [(*total, "absorption", "Density"), (*shader, "output", "Volume")]
+    return nodes, links

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import compat
 from .errors import SceneError
-from .material import FRAMES, GRADIENT_GRID, material_spec
+from .material import FRAMES, GRADIENT_GRID, labels_spec, material_spec
 from .render_settings import RenderSettings, preset
 from .vdb import write_vdb
 from .version import __version__
@@ -78,6 +78,8 @@ def build_tree(tree, nodes: list, links: list) -> None:
         node.location = spec.get("loc", (0, 0))
         for attr, value in spec.get("props", {}).items():
             setattr(node, attr, value)
+        for socket, value in spec.get("outputs", {}).items():
+            node.outputs[socket].default_value = value
         for socket, value in spec.get("inputs", {}).items():
             key = int(socket) if isinstance(socket, str) and socket.isdigit() else socket
             node.inputs[key].default_value = value
@@ -110,17 +112,24 @@ def _read_ramp(node, channels: int):
 
 
 def build_material(tf, grid: str, unit_distance: float, material=None, clip_planes=(),
-                   clip_box=None, domain_box=None, mode: str = "emission"):
+                   clip_box=None, domain_box=None, mode: str = "emission", classes=None):
     """The emission–absorption material for a TransferFunction (created or rebuilt in place).
 
     ``domain_box`` (world min and max corners) limits the medium to where the field is
     defined; add_to_scene sets it when the grid background itself is not transparent.
+    ``classes`` ((value, rgb_linear, alpha) per visible class) builds a label map instead.
     """
     from .ramp_fit import MAX_STOPS, fit_ramp
 
     mat = material or bpy.data.materials.new(f"volplot {grid}")
     compat.node_tree(mat)
     compat.material_volume_settings(mat)
+    if classes is not None:
+        visible = [c for c in classes if c[2] > 0]
+        build_tree(mat.node_tree, *labels_spec(visible, unit_distance, clip_planes, clip_box))
+        mat[PROP_KEY] = json.dumps({"version": __version__, "grid": grid,
+                                    "hidden_classes": [c[0] for c in classes if c[2] <= 0]})
+        return mat
     nodes, links = material_spec(tf, grid, unit_distance, clip_planes, clip_box, domain_box,
                                  mode)
     build_tree(mat.node_tree, nodes, links)
@@ -149,6 +158,9 @@ def read_material(material):
     from .transfer import RampSpec, TransferFunction
 
     t = material.node_tree.nodes if material.node_tree else {}
+    if "volplot.unit_distance" in t:
+        hidden = json.loads(material.get(PROP_KEY, "{}")).get("hidden_classes", [])
+        return _read_labels(t, hidden)
     needed = ["volplot.attribute", "volplot.normalize", "volplot.color_ramp",
               "volplot.opacity_ramp", "volplot.sigma"]
     missing = [n for n in needed if n not in t]
@@ -185,6 +197,40 @@ def read_material(material):
     return tf, unit_distance, t["volplot.attribute"].attribute_name
 
 
+def _read_labels(t, hidden):
+    """A label-map material's classes back as a TransferFunction; ``hidden`` classes (kept
+    in the material's volplot property) come back transparent and black."""
+    from .colorspace import linear_to_srgb
+    from .transfer import TransferFunction
+
+    ud = t["volplot.unit_distance"].outputs[0].default_value
+    values, colors, alphas, grid = [], [], [], None
+    for node in t:
+        if node.name.startswith("volplot.class.") and node.name.endswith(".attribute"):
+            k = int(node.name.split(".")[2])
+            sigma = t[f"volplot.class.{k}.sigma"].inputs[1].default_value
+            rgb = tuple(t[f"volplot.class.{k}.emission"].inputs["Color"].default_value)[:3]
+            values.append(k)
+            colors.append(np.clip(linear_to_srgb(np.asarray(rgb, float)), 0, 1))
+            alphas.append(-np.expm1(-sigma * ud))
+            grid = grid or node.attribute_name
+    for k in hidden:
+        values.append(k)
+        colors.append(np.zeros(3))
+        alphas.append(0.0)
+    tf = TransferFunction.from_classes(values, colors, alphas, unit_distance=ud)
+    return tf, ud, grid
+
+
+def label_classes(volume: Volume, tf) -> list:
+    """(value, rgb_linear, alpha) of every class present in a label volume."""
+    out = []
+    for k in np.unique(volume.array()):
+        rgb, alpha = tf.evaluate(np.float64(k))
+        out.append((int(k), np.asarray(rgb, float), float(alpha)))
+    return out
+
+
 # ------------------------------------------------------------------ objects
 def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_distance=None,
                  clip_planes=(), clip_box=None, folder=None, mode: str = "emission"):
@@ -214,8 +260,9 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     if volume.name not in grids:
         raise SceneError(f"{path} has grids {sorted(grids)}, not {volume.name!r}")
     mat = data.materials[0] if len(data.materials) else None
+    classes = label_classes(volume, tf) if volume.is_labels else None
     mat = build_material(tf, volume.name, ud, mat, clip_planes, clip_box,
-                         _domain_box(volume, tf), mode)
+                         None if classes else _domain_box(volume, tf), mode, classes)
     if not len(data.materials):
         data.materials.append(mat)
     if obj is None:
@@ -234,6 +281,9 @@ def with_required_fields(volume: Volume, tf) -> Volume:
         raise SceneError(f"the transfer function colours by grid {tf.color_field!r}, which the "
                          f"volume lacks (it has {sorted(volume.fields) or 'no extra grids'}); "
                          f"add it with volume.with_field({tf.color_field!r}, values)")
+    if volume.is_labels:
+        return volume.with_class_indicators(
+            [k for k, _, alpha in label_classes(volume, tf) if alpha > 0])
     if tf.gradient_ramp is not None and GRADIENT_GRID not in volume.fields:
         return volume.with_gradient_magnitude(GRADIENT_GRID)
     return volume

@@ -624,11 +624,26 @@ class TransferFunction:
                            np.asarray(classes, dtype=np.float64))
         if values.size == 0:
             raise TransferFunctionError("labels needs at least one class")
-        positions = np.concatenate([[values[0] - 0.5], (values[:-1] + values[1:]) / 2])
         opacity = np.where(np.isin(values, np.asarray(hidden, dtype=np.float64)), 0.0, alpha)
-        return cls(positions, categorical_palette(len(values), palette), positions, opacity,
-                   values[0] - 0.5, values[-1] + 0.5, unit_distance=unit_distance, name=name,
-                   interpolation="constant")
+        return cls.from_classes(values, categorical_palette(len(values), palette), opacity,
+                                unit_distance=unit_distance, name=name)
+
+    @classmethod
+    def from_classes(cls, values, colors, alphas, unit_distance=None, name="labels"):
+        """A label-map TF from class values, their sRGB colours and opacities (the inverse of
+        reading classes off a label material).
+
+        >>> tf = TransferFunction.from_classes([1, 5], [[1, 0, 0], [0, 0, 1]], [1.0, 0.5])
+        >>> tf.evaluate([1.0, 5.0])[1].tolist()
+        [1.0, 0.5]
+        """
+        values = np.asarray(values, dtype=np.float64)
+        order = np.argsort(values)
+        values = values[order]
+        positions = np.concatenate([[values[0] - 0.5], (values[:-1] + values[1:]) / 2])
+        return cls(positions, np.asarray(colors, float)[order], positions,
+                   np.asarray(alphas, float)[order], values[0] - 0.5, values[-1] + 0.5,
+                   unit_distance=unit_distance, name=name, interpolation="constant")
 
     # -- values, files -------------------------------------------------------------------
 

@@ -244,6 +244,16 @@ class Volume:
                               "resample it onto the same grid first")
         return self._with_fields(name, other.array())
 
+    def with_class_indicators(self, classes) -> Volume:
+        """Add one float grid per label class k, 1 where the label is k and 0 elsewhere
+        (``material.CLASS_GRID``), which label maps render from."""
+        from .material import CLASS_GRID
+
+        labels = self.array()
+        fields = {CLASS_GRID.format(int(k)): (labels == k).astype(np.float32) for k in classes}
+        return dataclasses.replace(self, provenance=dict(self.provenance),
+                                   fields={**self.fields, **fields})
+
     def _with_fields(self, name: str, values: np.ndarray) -> Volume:
         return dataclasses.replace(self, provenance=dict(self.provenance),
                                    fields={**self.fields, _check_name(name): values})
