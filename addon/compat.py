@@ -7,6 +7,13 @@ import bpy
 VERSION = tuple(bpy.app.version)
 
 
+#: Where Cycles samples voxel (i, j, k), in voxels past ``grid transform · (i, j, k)``:
+#: Blender 5.0 samples the centre itself; 4.x samples half a voxel further along every axis
+#: (measured on 4.3: an asymmetric slab renders centred, and shifting the object back by
+#: half a voxel brings orthographic and perspective checks to RMSE 5e-6).
+VOXEL_SAMPLE_OFFSET = 0.0 if VERSION >= (5, 0, 0) else 0.5
+
+
 def set_volume_integration(cycles, biased: bool, step_rate: float) -> None:
     """Ray marching (the integral) or null scattering (5.0+ only, stochastic)."""
     cycles.volume_step_rate = step_rate

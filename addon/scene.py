@@ -268,7 +268,8 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     if obj is None:
         obj = bpy.data.objects.new(name, data)
         scene.collection.objects.link(obj)
-    obj.matrix_world = ((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1))
+    shift = [-compat.VOXEL_SAMPLE_OFFSET * s for s in volume.spacing]  # 0 from Blender 5.0
+    obj.matrix_world = _to_blender_matrix(_translation(shift))
     obj[PROP_KEY] = json.dumps({"grid": volume.name, "file": str(path), "unit_distance": ud,
                                 "units": volume.units})
     return obj
@@ -356,6 +357,13 @@ def set_camera(camera, scene=None, name: str = "volplot camera"):
     scene.render.pixel_aspect_x = float(camera.pixel_aspect)
     scene.render.pixel_aspect_y = 1.0
     return obj
+
+
+def _translation(offset) -> np.ndarray:
+    """A 4×4 translation matrix (column vectors)."""
+    m = np.eye(4)
+    m[:3, 3] = offset
+    return m
 
 
 def _to_blender_matrix(m):
