@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import bpy
 
+from .errors import RenderError
+
 VERSION = tuple(bpy.app.version)
 
 
@@ -14,14 +16,18 @@ VERSION = tuple(bpy.app.version)
 VOXEL_SAMPLE_OFFSET = 0.0 if VERSION >= (5, 0, 0) else 0.5
 
 
+#: Blender 4.x reads inactive voxels as 0 instead of the grid background.
+INACTIVE_READ_AS_ZERO = VERSION < (5, 0, 0)
+
+
 def set_volume_integration(cycles, biased: bool, step_rate: float) -> None:
     """Ray marching (the integral) or null scattering (5.0+ only, stochastic)."""
     cycles.volume_step_rate = step_rate
     if hasattr(cycles, "volume_biased"):  # Blender 5.0 made null scattering the default
         cycles.volume_biased = biased
     elif not biased:
-        raise RuntimeError(f"Blender {bpy.app.version_string} has no null-scattering volumes; "
-                           "use a biased preset")
+        raise RenderError(f"Blender {bpy.app.version_string} has no null-scattering volumes "
+                          "(Blender 5.0 added them); use a biased preset such as 'check'")
 
 
 def material_volume_settings(material) -> None:

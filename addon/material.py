@@ -201,7 +201,8 @@ def _medium_nodes(mode: str) -> list:
 
 
 def _clip_nodes(clip_planes, clip_box, domain_box=None):
-    """Inside test on object coordinates: product of (n·(p − p0) ≥ 0) and the box tests."""
+    """Inside test on the sample's world position: product of (n·(p − p0) ≥ 0) and the box
+    tests (world, not object, coordinates: Blender 4.x needs the object shifted)."""
     tests = []
     for i, (point, normal) in enumerate(clip_planes or ()):
         n = np.asarray(normal, float)
@@ -219,7 +220,7 @@ def _clip_nodes(clip_planes, clip_box, domain_box=None):
             tests.append((f"{key}{axis}hi", tuple(-e), float(-hi[axis])))
     if not tests:
         return None
-    nodes = [dict(name="coords", type="ShaderNodeTexCoord", label="Object coordinates",
+    nodes = [dict(name="coords", type="ShaderNodeNewGeometry", label="Sample position (world)",
                   loc=(-1200, -500), frame="clip")]
     links = []
     prev = None
@@ -233,7 +234,7 @@ def _clip_nodes(clip_planes, clip_box, domain_box=None):
                  loc=(-800, y), frame="clip", props={"operation": "GREATER_THAN"},
                  inputs={1: offset}),
         ]
-        links += [("coords", "Object", f"{name}.dot", 0),
+        links += [("coords", "Position", f"{name}.dot", 0),
                   (f"{name}.dot", "Value", f"{name}.test", 0)]
         if prev is None:
             prev = (f"{name}.test", 0)

@@ -53,10 +53,30 @@ def content_hash(volume: Volume) -> str:
 
 def grid_file(volume: Volume, folder: Path | None = None) -> Path:
     """Write (or reuse) the .vdb for a volume, named by its content hash."""
+    volume = _as_blender_reads(volume)
     path = Path(folder or cache_dir()) / f"{volume.name}-{content_hash(volume)}.vdb"
     if not path.exists():
         write_vdb(path, volume, shell=True)
     return path
+
+
+def _needs_ring(volume: Volume) -> bool:
+    """Whether this Blender needs the background written as data (see _as_blender_reads)."""
+    return compat.INACTIVE_READ_AS_ZERO and volume.background != 0
+
+
+def _as_blender_reads(volume: Volume) -> Volume:
+    """Blender 4.x reads inactive voxels as 0, not as the grid background: there a volume
+    with a non-zero background is written with background 0 and a one-voxel ring of its
+    background value around the data (add_to_scene then clips the medium to that ring)."""
+    if not _needs_ring(volume):
+        return volume
+    spacing = np.asarray(volume.spacing)
+    return Volume(
+        np.pad(volume.array(), 1, constant_values=volume.data.dtype.type(volume.background)),
+        volume.spacing, tuple(np.asarray(volume.origin) - spacing), volume.name, volume.units,
+        volume.value_range, dict(volume.provenance),
+        {k: np.pad(v, 1) for k, v in volume.fields.items()}, background=0.0)
 
 
 # ------------------------------------------------------------------ node trees
@@ -295,6 +315,10 @@ def _domain_box(volume: Volume, tf):
     transparent, else None. Cycles marches whole leaf nodes beyond the array, where the
     field equals the background; the box keeps the medium to where the caster sees it."""
     alpha = float(np.asarray(tf.evaluate(np.float64(volume.background))[1]))
+    spacing = np.asarray(volume.spacing)
+    support = volume.bounds[0] - spacing, volume.bounds[1] + spacing
+    if _needs_ring(volume):
+        return support
     if alpha <= 0:
         return None
     warnings.warn(
@@ -302,8 +326,7 @@ def _domain_box(volume: Volume, tf):
         f"{alpha:.3g}, so the volume's faces show a skin of it; pass background=<a value "
         "with zero opacity> to Volume.from_array (for example -1000 for CT in HU)",
         stacklevel=3)
-    spacing = np.asarray(volume.spacing)
-    return volume.bounds[0] - spacing, volume.bounds[1] + spacing
+    return support
 
 
 def check_grid_binding(obj) -> None:

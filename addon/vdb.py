@@ -121,8 +121,8 @@ def to_grids(volume: Volume, tolerance: float = 0.0, shell: bool = False) -> lis
         else:
             grid = _new_grid(vdb, vol, background)
             for i0, block in vol.slabs():
-                grid.copyFromArray(block, (i0, 0, 0), _typed(vol, tolerance))
-        grid.prune(_typed(vol, tolerance))
+                grid.copyFromArray(block, (i0, 0, 0), _typed(grid, tolerance))
+        grid.prune(_typed(grid, tolerance))
         grid.name = name
         grid.transform = transform
         _write_metadata(grid, volume, name)
@@ -238,21 +238,31 @@ def _shell_grid(vdb, vol: Volume, background: float, tolerance: float):
         first = 0 if i0 == 0 else 1
         last = out.shape[0] if i1 == nx else out.shape[0] - 1
         grid.copyFromArray(np.ascontiguousarray(out[first:last]), (i0 - 1 + first, -1, -1),
-                           _typed(vol, 0))
+                           _typed(grid, 0))
         previous_plane = block[-1]
         current = nxt
-    grid.background = _typed(vol, background)
+    grid.background = _typed(grid, background)
     return grid
 
 
 def _new_grid(vdb, vol: Volume, background: float):
-    """An empty Int32Grid (labels) or FloatGrid with the given background."""
-    return vdb.Int32Grid(int(background)) if vol.is_labels else vdb.FloatGrid(float(background))
+    """An empty Int32Grid (labels) or FloatGrid with the given background. Older OpenVDB
+    bindings (Debian's python3-openvdb 10) have no Int32Grid: labels then go into a float
+    grid, exact for classes up to 2**24, and read_vdb turns them back into integers."""
+    if not vol.is_labels:
+        return vdb.FloatGrid(float(background))
+    if hasattr(vdb, "Int32Grid"):
+        return vdb.Int32Grid(int(background))
+    lo, hi = vol.value_range
+    if max(abs(lo), abs(hi), abs(background)) > 2**24:
+        raise VDBError("this OpenVDB module has no Int32Grid and the label values exceed "
+                       "2**24, which float grids cannot hold exactly; renumber the classes")
+    return vdb.FloatGrid(float(background))
 
 
-def _typed(vol: Volume, value: float):
-    """A value in the grid's own scalar type (int for label grids)."""
-    return int(value) if vol.is_labels else float(value)
+def _typed(grid, value: float):
+    """A value in the grid's own scalar type (int for Int32 grids)."""
+    return int(value) if grid.valueTypeName.startswith("int") else float(value)
 
 
 def _dilate(mask: np.ndarray) -> np.ndarray:
@@ -279,6 +289,7 @@ def _transform(vdb, spacing, origin):
 
 def _write_metadata(grid, volume: Volume, name: str) -> None:
     info = {
+        "labels": bool(volume.is_labels and name == volume.name),
         "version": __version__,
         "name": name,
         "primary": volume.name,
@@ -315,6 +326,8 @@ def _grid_to_volume(grid, path: Path) -> Volume:
     dtype = np.int32 if grid.valueTypeName.startswith("int") else np.float32
     arr = np.full(shape, grid.background, dtype)
     grid.copyToArray(arr, tuple(int(v) for v in lo))
+    if info.get("labels") and dtype != np.int32:  # labels stored in a float grid
+        arr = arr.astype(np.int32)
     origin = np.asarray(grid.transform.indexToWorld(tuple(float(v) for v in lo)))
     unit = np.asarray(grid.transform.indexToWorld((1.0, 1.0, 1.0))) - np.asarray(
         grid.transform.indexToWorld((0.0, 0.0, 0.0)))

@@ -10,6 +10,7 @@ import pytest
 from PIL import Image
 
 import volplot
+from volplot import compat
 from volplot.colorspace import linear_to_srgb
 from volplot.metrics import compare, save_comparison
 from volplot.plotting import plot
@@ -126,7 +127,9 @@ def test_border_trap_needs_the_active_shell(empty_scene, tmp_path):
     volume.write_vdb(bare)
     p.object.data.filepath = str(bare)
     trapped = compare(p.render("check").rgba, reference, ignore_alpha=True)
-    assert good.rmse <= 1e-3 and trapped.rmse > 5e-2, (good.rmse, trapped.rmse)
+    assert good.rmse <= 1e-3, good.rmse
+    if compat.VERSION >= (5, 0, 0):  # Blender 4.x pads its own volume bounds: no trap there
+        assert trapped.rmse > 5e-2, trapped.rmse
 
 
 def test_opaque_background_is_kept_inside_the_grid(empty_scene):

@@ -7,13 +7,14 @@ import pytest
 from PIL import Image
 
 import volplot
+from volplot import compat
 from volplot.colorspace import linear_to_srgb
 from volplot.errors import RenderError
 
 
 def read_uint16(path) -> np.ndarray:
-    """An image's pixels as 16-bit integers, through Blender's bundled OpenImageIO."""
-    bpy.utils.expose_bundled_modules()
+    """An image's pixels as 16-bit integers, through the OpenImageIO that Blender bundles."""
+    compat.expose_bundled_modules()
     import OpenImageIO as oiio  # noqa: N813  (its documented name)
 
     return oiio.ImageBuf(str(path)).get_pixels(oiio.UINT16)

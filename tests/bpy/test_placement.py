@@ -8,6 +8,7 @@ from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Vector
 
 import volplot
+from volplot import compat
 from volplot.camera import Camera, turntable
 from volplot.scene import add_to_scene, read_camera, set_camera
 from volplot.transfer import TransferFunction
@@ -25,8 +26,9 @@ def test_grid_matrix_is_origin_plus_index_times_spacing(empty_scene):
     obj = add_to_scene(one_hot(), TransferFunction.from_colormap("gray", vmin=0, vmax=1))
     obj.data.grids.load()
     m = np.array(obj.data.grids[0].matrix_object)
-    for ijk in [(0, 0, 0), VOXEL, (11, 13, 9)]:
-        world = np.array(obj.matrix_world) @ m @ np.array([*ijk, 1.0])
+    for ijk in [(0, 0, 0), VOXEL, (11, 13, 9)]:  # where Cycles samples voxel ijk
+        sampled = np.add(ijk, compat.VOXEL_SAMPLE_OFFSET)
+        world = np.array(obj.matrix_world) @ m @ np.array([*sampled, 1.0])
         np.testing.assert_allclose(world[:3], np.add(ORIGIN, np.multiply(ijk, SPACING)),
                                    atol=1e-5)
 

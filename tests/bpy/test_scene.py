@@ -5,10 +5,11 @@ import numpy as np
 import pytest
 
 import volplot
+from volplot import compat
 from volplot.camera import Camera
 from volplot.colorspace import linear_to_srgb
 from volplot.cycles import render
-from volplot.errors import SceneError
+from volplot.errors import RenderError, SceneError
 from volplot.render_settings import PRESETS
 from volplot.scene import (
     add_to_scene,
@@ -21,6 +22,12 @@ from volplot.scene import (
 from volplot.transfer import TransferFunction
 
 F32 = 1e-6  # node sockets and ramp stops store float32
+
+
+def obj_volume_spacing(obj):
+    """The spacing of a volplot object's grid, from its grid matrix."""
+    obj.data.grids.load()
+    return np.abs(np.diag(np.array(obj.data.grids[0].matrix_object))[:3])
 
 
 def blob(n=24, name="density"):
@@ -77,7 +84,9 @@ def test_recipe_nodes(empty_scene):
     assert nodes["volplot.attribute"].attribute_name == "density"
     assert obj.data.render.precision == "FULL" and obj.data.render.clipping == 0.0
     assert obj.data.render.space == "OBJECT"
-    assert [list(r) for r in obj.matrix_world] == np.eye(4).tolist()
+    shift = np.eye(4)
+    shift[:3, 3] = -compat.VOXEL_SAMPLE_OFFSET * np.asarray(obj_volume_spacing(obj))
+    np.testing.assert_allclose(np.array(obj.matrix_world), shift, atol=1e-7)  # 5.x: identity
     assert obj.data.materials[0].cycles.volume_interpolation == "LINEAR"
     frames = {n.label for n in nodes if n.bl_idname == "NodeFrame"}
     assert {"1 Sample the grid", "2 Classify: transfer function"} <= frames
@@ -121,6 +130,10 @@ def test_not_a_volplot_material(empty_scene):
 @pytest.mark.parametrize("name", sorted(PRESETS))
 def test_presets_set_what_they_say(empty_scene, name):
     s = bpy.context.scene
+    if name == "unbiased" and compat.VERSION < (5, 0, 0):
+        with pytest.raises(RenderError, match="null-scattering"):
+            apply_settings(name)
+        return
     p = apply_settings(name)
     c = s.cycles
     assert s.render.engine == "CYCLES" and c.samples == p.samples
@@ -128,7 +141,8 @@ def test_presets_set_what_they_say(empty_scene, name):
     assert c.sample_clamp_direct == 0 and c.sample_clamp_indirect == 0
     assert c.pixel_filter_type == p.pixel_filter and c.filter_width == pytest.approx(
         p.filter_width)
-    assert c.volume_biased == p.biased and c.volume_step_rate == pytest.approx(p.step_rate)
+    assert getattr(c, "volume_biased", True) == p.biased
+    assert c.volume_step_rate == pytest.approx(p.step_rate)
     assert s.view_settings.view_transform == "Standard" and s.view_settings.look == "None"
     assert s.view_settings.exposure == 0 and s.view_settings.gamma == 1
     assert c.film_exposure == 1.0

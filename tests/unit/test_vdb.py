@@ -239,3 +239,26 @@ def test_memmap_write_memory_is_bounded_by_the_slab(tmp_path, monkeypatch):
     tracemalloc.stop()
     assert peak < 8 * 2**20 / 4, peak
     assert read_vdb(tmp_path / "big.vdb").data[::4, ::4, ::4].min() == 1.0
+
+
+def test_labels_without_int32_grids_round_trip_through_float(tmp_path, monkeypatch):
+    """Debian's python3-openvdb 10 has no Int32Grid: labels go into a float grid and come
+    back as integers."""
+    module = vdbmod.openvdb_module()
+
+    class NoInt32:
+        def __getattr__(self, name):
+            if name == "Int32Grid":
+                raise AttributeError(name)
+            return getattr(module, name)
+
+    monkeypatch.setattr(vdbmod, "_MODULE", NoInt32())
+    a = np.random.default_rng(5).integers(0, 7, ODD)
+    write_vdb(tmp_path / "l.vdb", Volume.from_array(a, labels=True, name="labels"))
+    info = module.readAllGridMetadata(str(tmp_path / "l.vdb"))[0]
+    back = read_vdb(tmp_path / "l.vdb")
+    assert info.valueTypeName == "float" and back.is_labels
+    np.testing.assert_array_equal(back.data, a)
+    big = Volume.from_array(np.full((2, 2, 2), 2**25), labels=True)
+    with pytest.raises(VDBError, match="2\\*\\*24"):
+        write_vdb(tmp_path / "big.vdb", big)
