@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Run the bpy-tier tests inside a real Blender from Debian (root needed, for debootstrap):
+#   tools/real_blender.sh trixie     # Blender 4.3
+#   tools/real_blender.sh sid        # Blender 5.x
+# The root is cached in ~/.cache/volplot/roots/<suite>; the library and its pure-Python
+# wheels are copied in fresh each run. Extra arguments go to pytest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+suite=${1:?usage: tools/real_blender.sh trixie|sid [pytest args]}
+shift
+root=${VOLPLOT_CACHE:-$HOME/.cache/volplot}/roots/$suite
+apt_opts=(-o Acquire::Check-Valid-Until=false -y -qq --no-install-recommends)
+if [ ! -x "$root/usr/bin/blender" ]; then
+  command -v debootstrap >/dev/null || { apt-get update -qq; apt-get install -y -qq debootstrap; }
+  mkdir -p "$root"
+  debootstrap --variant=minbase "$suite" "$root" http://deb.debian.org/debian >/dev/null
+  chroot "$root" apt-get -o Acquire::Check-Valid-Until=false update -qq
+  DEBIAN_FRONTEND=noninteractive chroot "$root" apt-get install "${apt_opts[@]}" \
+    blender python3-openvdb python3-pytest python3-pil >/dev/null
+fi
+work=$root/opt/volplot
+rm -rf "$work" && mkdir -p "$work/site" "$work/repo"
+git archive HEAD | tar -x -C "$work/repo"
+cp -r addon "$work/site/volplot"
+.venv/bin/python tools/build.py --validate >/dev/null  # fetches the pinned wheels
+for wheel in wheels/*.whl; do
+  python3 -c "import sys, zipfile; zipfile.ZipFile(sys.argv[1]).extractall(sys.argv[2])" \
+    "$wheel" "$work/site"
+done
+tests=(tests/bpy/test_fidelity.py tests/bpy/test_scene.py tests/bpy/test_vertical_slice.py
+       tests/bpy/test_placement.py tests/bpy/test_labels.py tests/bpy/test_lit.py
+       tests/bpy/test_outputs.py)
+args=$(python3 -c 'import json, sys; print(json.dumps(sys.argv[1:]))' -q -p no:cacheprovider \
+       "${tests[@]}" "$@")
+exec chroot "$root" env HOME=/tmp VOLPLOT_CACHE=/tmp/volplot-cache bash -c \
+  "cd /opt/volplot/repo && blender -b --factory-startup --python-exit-code 1 --python-expr \
+  'import sys, pytest; sys.path[:0] = [\"/opt/volplot/site\"]; sys.exit(pytest.main($args))'"
