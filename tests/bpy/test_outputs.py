@@ -7,17 +7,22 @@ import pytest
 from PIL import Image
 
 import volplot
-from volplot import compat
 from volplot.colorspace import linear_to_srgb
 from volplot.errors import RenderError
 
 
 def read_uint16(path) -> np.ndarray:
-    """An image's pixels as 16-bit integers, through the OpenImageIO that Blender bundles."""
-    compat.expose_bundled_modules()
-    import OpenImageIO as oiio  # noqa: N813  (its documented name)
-
-    return oiio.ImageBuf(str(path)).get_pixels(oiio.UINT16)
+    """A 16-bit PNG's pixels as integers, row 0 at the top, read by Blender itself with no
+    colour conversion."""
+    img = bpy.data.images.load(str(path), check_existing=False)
+    try:
+        img.colorspace_settings.name = "Non-Color"
+        w, h = img.size
+        px = np.empty(w * h * img.channels, np.float32)
+        img.pixels.foreach_get(px)
+    finally:
+        bpy.data.images.remove(img)
+    return np.round(px.reshape(h, w, -1)[::-1] * 65535).astype(np.uint16)
 
 
 @pytest.fixture
