@@ -202,9 +202,8 @@ class Volume:
 
     @property
     def default_unit_distance(self) -> float:
-        """Opacity unit distance as in VTK/PyVista: diagonal / (mean dimension − 1)."""
-        diag = float(np.linalg.norm(self.bounds[1] - self.bounds[0]))
-        return diag / max(float(np.mean(self.shape)) - 1.0, 1.0)
+        """Opacity unit distance as in VTK/PyVista (see :func:`default_unit_distance`)."""
+        return default_unit_distance(self.shape, self.spacing)
 
     def index_to_world(self, ijk) -> np.ndarray:
         """World position of (fractional) voxel indices ``(..., 3)``."""
@@ -308,6 +307,21 @@ def _load_file(path: Path, **options) -> Volume:
     from .readers import load
 
     return load(path, **options)
+
+
+def default_unit_distance(shape, spacing=1.0):
+    """VTK/PyVista's default opacity unit distance: diagonal / (mean dimension − 1).
+
+    The diagonal runs between the first and last voxel centres (world units).
+
+    >>> round(default_unit_distance((65, 65, 65), 1.0), 4)  # √3 · 64 / 64
+    1.7321
+    """
+    n = np.asarray(shape, dtype=np.float64)
+    diagonal = float(np.linalg.norm((n - 1) * np.broadcast_to(spacing, n.shape)))
+    if n.mean() <= 1 or diagonal <= 0:
+        raise VolumeError(f"no default unit distance for a volume of shape {shape}")
+    return diagonal / (n.mean() - 1)
 
 
 # ---------------------------------------------------------------------- helpers

@@ -5,10 +5,12 @@ import json
 import numpy as np
 import pytest
 
-from volplot import transfer
+from volplot import datastats
 from volplot.colorspace import linear_to_srgb, srgb_to_linear
+from volplot.datastats import data_range, histogram
 from volplot.errors import TransferFunctionError
-from volplot.transfer import TransferFunction, data_range, default_unit_distance, histogram
+from volplot.transfer import TransferFunction
+from volplot.volume import default_unit_distance
 
 pytestmark = pytest.mark.unit
 
@@ -133,7 +135,7 @@ def test_histogram_cache_hit():
     b = a.copy()
     b[0] = 0.5
     assert histogram(b, bins=16) is not first
-    assert len(transfer._HIST_CACHE) <= transfer._HIST_CACHE_SIZE
+    assert len(datastats._HIST_CACHE) <= datastats._HIST_CACHE_SIZE
 
 
 def test_json_round_trip_string_and_file(tmp_path):
