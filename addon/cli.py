@@ -41,8 +41,8 @@ def check(args) -> int:
     checked as saved. Exit status 1 when the RMSE exceeds ``--tolerance``."""
     import bpy
 
-    from .metrics import compare, save_comparison
-    from .plotting import Plot, plot
+    from .metrics import save_comparison
+    from .plotting import CHECK_STEP, Plot, plot
 
     if args.source.endswith(".blend"):
         bpy.ops.wm.open_mainfile(filepath=args.source)
@@ -55,14 +55,12 @@ def check(args) -> int:
         plots = [plot(args.source, bounds=bounds, shape=(args.voxels,) * 3, cmap=args.cmap,
                       opacity=args.opacity, view=args.view, projection=args.projection,
                       resolution=(args.size, args.size), empty=True)]
+    step = args.step or CHECK_STEP
     worst = 0.0
     for p in plots:
-        step = args.step * min(p.volume.spacing)
-        cycles = p.render("check").rgba
-        reference = p.reference(step=step, early_termination=1.0)
-        c = compare(cycles, reference, ignore_alpha=True)
+        c, cycles, reference = p.check_images(step_voxels=step)
         print(f"{p.object.name}: Cycles 'check' preset against the reference caster "
-              f"(step {args.step:g} voxel)\n{c}")
+              f"(step {step:g} voxel)\n{c}")
         if args.save:
             for path in save_comparison(cycles, reference, args.save, p.object.name):
                 print(f"  wrote {path}")
@@ -102,7 +100,7 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--opacity", default="linear")
     c.add_argument("--view", default="iso")
     c.add_argument("--projection", default="PERSP", choices=["PERSP", "ORTHO"])
-    c.add_argument("--step", type=float, default=0.125, help="caster step in voxels")
+    c.add_argument("--step", type=float, default=None, help="caster step in voxels (default ⅛)")
     c.add_argument("--tolerance", type=float, default=1e-3, help="largest RMSE that passes")
     c.add_argument("--save", metavar="DIR", help="write both images and their difference")
     c.set_defaults(run=check)

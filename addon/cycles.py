@@ -1,8 +1,10 @@
 """Cycles renders to float32 arrays and files.
 
->>> result = render("check", resolution=(64, 64))  # doctest: +SKIP
->>> result.rgba.shape, result.seconds  # doctest: +SKIP
-((64, 64, 4), 0.4)
+>>> import volplot
+>>> p = volplot.plot("exp(-4*(x*x + y*y + z*z))", shape=(16, 16, 16), empty=True)
+>>> result = render("check", resolution=(32, 24))
+>>> result.rgba.shape, result.rgba.dtype.name, result.seconds > 0
+((24, 32, 4), 'float32', True)
 """
 
 from __future__ import annotations

@@ -1,8 +1,10 @@
 """``volplot.plot``: one call from data to a framed, renderable Cycles volume plot.
 
->>> p = plot("x**2 + y**2 + z**2 - x**4 - y**4 - z**4", cmap="viridis")  # doctest: +SKIP
+>>> p = plot("x**2 + y**2 + z**2 - x**4 - y**4 - z**4", shape=(32, 32, 32), cmap="viridis",
+...          resolution=(48, 48), empty=True)
 >>> p.render("publication", path="figure.png")  # doctest: +SKIP
->>> print(p.check())  # Cycles against the reference caster  # doctest: +SKIP
+>>> p.check().rmse < 1e-3  # Cycles against the reference caster
+True
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ from .scene import (
 from .transfer import TransferFunction
 from .volume import Volume, as_volume
 
+#: Reference caster step, in voxels, for checks: its own error stays far below 1e-4.
+CHECK_STEP = 0.125
 #: Scattering events Cycles follows in lit figures.
 LIT_BOUNCES = 4
 #: Options of the reference caster's set-up (the rest are per-render options).
@@ -102,14 +106,23 @@ class Plot:
             image = part * weight if image is None else image + part * weight
         return image
 
-    def check(self, background=(0.0, 0.0, 0.0), **options):
-        """Render the ``check`` preset and the reference caster; return their comparison
-        (RGB, plus alpha when the background is transparent)."""
+    def check(self, background=(0.0, 0.0, 0.0), step_voxels: float = CHECK_STEP, **options):
+        """Render the ``check`` preset and the reference caster (``step_voxels`` steps, no
+        early termination unless given); return their comparison (RGB, plus alpha when the
+        background is transparent)."""
+        return self.check_images(background, step_voxels, **options)[0]
+
+    def check_images(self, background=(0.0, 0.0, 0.0), step_voxels: float = CHECK_STEP,
+                     **options):
+        """(comparison, Cycles image, reference image) of :meth:`check`."""
         from .metrics import compare
 
+        options.setdefault("step", step_voxels * min(self.volume.spacing))
+        options.setdefault("early_termination", 1.0)
         cycles = self.render("check", background=background).rgba
         reference = self.reference(background=background, **options)
-        return compare(cycles, reference, ignore_alpha=background != "transparent")
+        return (compare(cycles, reference, ignore_alpha=background != "transparent"), cycles,
+                reference)
 
 
 def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "viridis",

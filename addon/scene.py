@@ -259,7 +259,11 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     The .vdb is written once per content (hashed). The object has an identity transform
     (spacing and origin live in the grid transform), full precision, clipping 0, object space.
 
-    >>> obj = add_to_scene(vol, tf)  # doctest: +SKIP
+    >>> from volplot import Volume, TransferFunction
+    >>> vol = Volume.from_expression("x*y*z", ((-1, 1),) * 3, (8, 8, 8))
+    >>> obj = add_to_scene(vol, TransferFunction.from_colormap("magma", vmin=-1, vmax=1))
+    >>> obj.data.render.precision, [g.name for g in obj.data.grids]
+    ('FULL', ['density'])
     """
     scene = scene or bpy.context.scene
     name = name or volume.name

@@ -7,8 +7,14 @@ box with the fall-off); the opacity unit distance is the TF's; colours go to VTK
 RGB numbers (VTK blends the numbers it is given, with no colour-space conversion), so its
 8-bit output is to be compared with volplot's *linear* values scaled by 255.
 
->>> peer = VTKPeer(volume, tf, camera, step=0.01)  # doctest: +SKIP
->>> seconds, rgb8 = peer.render()  # doctest: +SKIP
+>>> from volplot import Camera, TransferFunction, Volume
+>>> volume = Volume.from_expression("exp(-4*(x*x + y*y + z*z))", ((-1, 1),) * 3, (16,) * 3)
+>>> tf = TransferFunction.from_colormap("gray", vmin=0, vmax=1)
+>>> peer = VTKPeer(volume, tf, Camera.frame(volume.bounds, resolution=(32, 32)), step=0.05)
+>>> seconds, rgb8 = peer.render()
+>>> rgb8.shape, rgb8.dtype.name
+((32, 32, 3), 'uint8')
+>>> peer.close()
 """
 
 from __future__ import annotations

@@ -6,10 +6,12 @@ naming the file and reader. Every reader accepts ``spacing=``, ``origin=``, ``un
 ``name=``, ``nan=`` and ``labels=`` (which override the file) plus its own options. Reader
 libraries are imported on first use, so this package imports without any of them.
 
+A DICOM series folder, a time series of NIfTI files (a list), a file's description:
+
 >>> import volplot.readers as readers
->>> vol = readers.load("ct/")                         # doctest: +SKIP  (DICOM series folder)
->>> frames = readers.load("frames/*.nii.gz")          # doctest: +SKIP  (a time series, a list)
->>> readers.info("cells.ome.tif")["spacing"]          # doctest: +SKIP
+>>> vol = readers.load("ct/")  # doctest: +SKIP
+>>> frames = readers.load("frames/*.nii.gz")  # doctest: +SKIP
+>>> readers.info("cells.ome.tif")["spacing"]  # doctest: +SKIP
 """
 
 from __future__ import annotations

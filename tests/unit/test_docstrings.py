@@ -1,0 +1,18 @@
+"""Every example in the library's docstrings runs and prints what it says (no-bpy modules)."""
+
+import doctest
+import importlib
+
+import pytest
+
+MODULES = ["volume", "vdb", "expression", "gridfunc", "transfer", "datastats", "colormaps",
+           "colorspace", "opacity", "presets", "ramp_fit", "material", "camera", "caster",
+           "metrics", "pixel_filter", "render_settings", "vtk_peer", "readers"]
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_examples(name):
+    module = importlib.import_module(f"volplot.{name}")
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert result.failed == 0
+    assert result.attempted > 0, f"volplot.{name} has no runnable example"
