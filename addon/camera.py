@@ -178,12 +178,6 @@ class Camera:
                             shift_y=self.shift_y + dy * fy / h)
 
     @property
-    def fov_x(self) -> float:
-        """Horizontal field of view in radians (perspective, without shift)."""
-        fx, _, scale = self._plane()
-        return 2.0 * math.atan(0.5 * fx * scale)
-
-    @property
     def fov_y(self) -> float:
         """Vertical field of view in radians (perspective, without shift)."""
         _, fy, scale = self._plane()
@@ -226,10 +220,6 @@ class Camera:
         o, d = self.camera_rays()
         rot = self.rotation()
         return o @ rot.T + np.asarray(self.position), d @ rot.T
-
-    def ray_length(self, directions_camera: np.ndarray) -> np.ndarray:
-        """Distance from the near to the far clip plane along camera-space unit directions."""
-        return (self.clip_end - self.clip_start) / -np.asarray(directions_camera)[..., 2]
 
     def project(self, points) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Project world points ``(..., 3)`` to ``(pixel_x, pixel_y_from_top, depth)``.
