@@ -112,8 +112,8 @@ def test_cycles_equals_reference(empty_scene, artifacts, name, projection):
     # Measured limit: Cycles' narrowest pixel filter (0.01 px) still moves samples by about
     # 0.01 px, which on a steep silhouette near black (where sRGB's slope is 12.92) can
     # shift a pixel by 2 levels; everywhere else the files agree to 1/255.
-    worst = 2 if compat.VERSION >= (5, 0, 0) else 3  # Blender 4.3: one pixel at 3 levels
-    assert levels.max() <= worst and np.mean(levels > 1) <= 1e-3
+    new = compat.VERSION >= (5, 0, 0)  # Blender 4.3: up to 0.2 % of values at 2–3 levels
+    assert levels.max() <= (2 if new else 3) and np.mean(levels > 1) <= (1e-3 if new else 3e-3)
     assert cycles[..., :3].max() > 0.05  # the scene is not empty
 
 

@@ -1,0 +1,16 @@
+"""The bpy-tier tests inside a real Blender binary (Debian trixie's Blender 4.3, in a
+debootstrap root built and cached by tools/real_blender.sh; needs root)."""
+
+import subprocess
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_bpy_tier_passes_in_blender_4_3():
+    proc = subprocess.run([str(ROOT / "tools" / "real_blender.sh"), "trixie"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=1800)
+    tail = (proc.stdout + proc.stderr)[-3000:]
+    assert proc.returncode == 0, tail
+    assert "Blender 4.3" in proc.stdout + proc.stderr and " passed" in tail, tail
+    assert "failed" not in tail.splitlines()[-1], tail
