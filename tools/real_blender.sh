@@ -2,13 +2,13 @@
 # Run the bpy-tier tests inside a real Blender from Debian (root needed, for debootstrap):
 #   tools/real_blender.sh trixie     # Blender 4.3
 #   tools/real_blender.sh sid        # Blender 5.x
-# The root is cached in ~/.cache/volplot/roots/<suite>; the library and its pure-Python
+# The root is cached in ~/.cache/volplot/roots/<suite> ($VOLPLOT_ROOTS); the library and its pure-Python
 # wheels are copied in fresh each run. Extra arguments go to pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 suite=${1:?usage: tools/real_blender.sh trixie|sid [pytest args]}
 shift
-root=${VOLPLOT_CACHE:-$HOME/.cache/volplot}/roots/$suite
+root=${VOLPLOT_ROOTS:-$HOME/.cache/volplot/roots}/$suite
 apt_opts=(-o Acquire::Check-Valid-Until=false -y -qq --no-install-recommends)
 if [ ! -x "$root/usr/bin/blender" ]; then
   command -v debootstrap >/dev/null || { apt-get update -qq; apt-get install -y -qq debootstrap; }
@@ -32,6 +32,7 @@ tests=(tests/bpy/test_fidelity.py tests/bpy/test_scene.py tests/bpy/test_vertica
        tests/bpy/test_outputs.py)
 args=$(python3 -c 'import json, sys; print(json.dumps(sys.argv[1:]))' -q -p no:cacheprovider \
        "${tests[@]}" "$@")
+chroot "$root" blender --version 2>/dev/null | head -n 1
 exec chroot "$root" env HOME=/tmp VOLPLOT_CACHE=/tmp/volplot-cache bash -c \
   "cd /opt/volplot/repo && blender -b --factory-startup --python-exit-code 1 --python-expr \
   'import sys, pytest; sys.path[:0] = [\"/opt/volplot/site\"]; sys.exit(pytest.main($args))'"
