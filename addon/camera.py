@@ -33,7 +33,19 @@ _VIEWS = {
     "+z": ((0, 0, 1), (0, 1, 0)),
     "-z": ((0, 0, -1), (0, 1, 0)),
     "iso": ((1, 1, 1), (0, 0, 1)),
+    "figure": ((1.0, 0.55, 0.45), (0, 0, 1)),  # azimuth ≈ 29°, elevation ≈ 20°: no overlaps
 }
+
+
+def _view(view):
+    """(direction the camera looks from, up) for a view name or a direction 3-vector."""
+    if isinstance(view, str):
+        if view not in _VIEWS:
+            raise CameraError(f"view {view!r} is not one of {sorted(_VIEWS)} or a direction")
+        return _VIEWS[view]
+    d = _unit(view, "view")
+    up = (0, 1, 0) if abs(d[2]) > 0.99 else (0, 0, 1)
+    return tuple(d), up
 
 
 def _vec3(v, what: str) -> tuple[float, float, float]:
@@ -275,18 +287,18 @@ class Camera:
         """A camera that shows the whole box ``bounds`` (2, 3) with ``margin`` to spare.
 
         ``view`` names where the camera looks FROM towards the box centre: '+x', '-x', '+y',
-        '-y', '+z', '-z' or 'iso' (from the (1, 1, 1) direction). Up is +Z (+Y for the ±z
-        views). All 8 corners project inside the image shrunk by ``margin`` × its width and
-        height on every side (tight on at least one side).
+        '-y', '+z', '-z', 'iso' (from the (1, 1, 1) direction), 'figure' (a three-quarter
+        view from slightly above, where the corners of a box do not line up) or any
+        direction 3-vector. Up is +Z (+Y when looking along ±z). All 8 corners
+        project inside the image shrunk by ``margin`` × its width and height on every side
+        (tight on at least one side).
 
         >>> cam = Camera.frame(((0, 0, 0), (2, 1, 1)), view="-y", projection="PERSP")
         >>> px, py, _ = cam.project([[0, 0, 0], [2, 1, 1]])
         >>> bool(((px > 0) & (px < 511) & (py > 0) & (py < 511)).all())
         True
         """
-        if view not in _VIEWS:
-            raise CameraError(f"view {view!r} is not one of {sorted(_VIEWS)}")
-        d, up = _VIEWS[view]
+        d, up = _view(view)
         return _fit(bounds, [_unit(d, "view")], up, projection, margin, resolution, lens,
                     intrinsics)[0]
 
@@ -318,10 +330,7 @@ def turntable(camera_or_bounds, n_frames: int, axis: str = "z", **frame_kwargs) 
         rel = np.asarray(cam.position) - c
         return [cam.replace(position=tuple(c + r @ rel), up=tuple(r @ np.asarray(cam.up)))
                 for r in rots]
-    view = frame_kwargs.pop("view", "iso")
-    if view not in _VIEWS:
-        raise CameraError(f"view {view!r} is not one of {sorted(_VIEWS)}")
-    d, up = _VIEWS[view]
+    d, up = _view(frame_kwargs.pop("view", "iso"))
     d = _unit(d, "view")
     dirs = [r @ d for r in rots]
     ups = [r @ np.asarray(up, float) for r in rots]

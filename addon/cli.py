@@ -26,7 +26,7 @@ def demo(args) -> None:
     tf = TransferFunction.from_colormap(args.cmap, vmin=top * 180 / 255, vmax=top,
                                         opacity=("linear", {"high": 0.8}), outside="transparent",
                                         unit_distance=args.unit_distance)
-    p = plot(volume, cmap=tf, view="iso", projection="PERSP",
+    p = plot(volume, cmap=tf, view=args.view, projection="PERSP",
              resolution=(args.size, args.size), empty=True)
     out = Path(args.out)
     result = p.render("publication", path=out, samples=args.samples,
@@ -86,6 +86,7 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--voxels", type=int, default=96, help="grid points per axis")
     d.add_argument("--samples", type=int, default=16, help="Cycles samples per pixel")
     d.add_argument("--cmap", default="viridis")
+    d.add_argument("--view", default="figure", help="+x, -x, +y, -y, +z, -z, iso or figure")
     d.add_argument("--unit-distance", type=float, default=0.2,
                    help="opacity unit distance in world units (the box is 2 wide)")
     d.add_argument("--background", type=float, nargs=3, default=(0.0, 0.0, 0.0),

@@ -116,3 +116,15 @@ def test_bad_cameras_are_refused():
         Camera(projection="FISHEYE")
     with pytest.raises(CameraError, match="view"):
         Camera.frame(BOX, view="top")
+
+
+def test_frame_accepts_a_direction_and_the_figure_view():
+    bounds = np.array([[-1.0, -1, -1], [1, 1, 1]])
+    cam = Camera.frame(bounds, view=(2.0, 0.0, 0.0), projection="ORTHO")
+    np.testing.assert_allclose(cam.forward, (-1, 0, 0), atol=1e-12)
+    fig = Camera.frame(bounds, view="figure", projection="PERSP")
+    corners = np.array(np.meshgrid(*bounds.T, indexing="ij")).reshape(3, -1).T
+    px, py, _ = fig.project(corners)
+    assert len({(round(x, 3), round(y, 3)) for x, y in zip(px, py)}) == 8  # no corner hidden
+    with pytest.raises(CameraError, match="view"):
+        Camera.frame(bounds, view="sideways")
