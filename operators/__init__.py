@@ -8,7 +8,7 @@ from .. import addon as volplot
 from ..addon import readers
 from ..addon.errors import VolplotError
 
-_VIEWS = [(v, v, f"Look from {v}") for v in ("+x", "-x", "+y", "-y", "+z", "-z", "iso")]
+_VIEWS = [(v, v, f"Look from {v}") for v in ("figure", "iso", "+x", "-x", "+y", "-y", "+z", "-z")]
 _PRESETS = [(p, p.capitalize(), f"The '{p}' render preset") for p in
             ("check", "preview", "publication", "unbiased")]
 
@@ -28,7 +28,7 @@ class VolplotSettings(bpy.types.PropertyGroup):
                                 subtype="PERCENTAGE",
                                 description="Percentile of the data below which the volume "
                                             "is transparent (0: none)")
-    view: EnumProperty(name="View", items=_VIEWS, default="iso")
+    view: EnumProperty(name="View", items=_VIEWS, default="figure")
     preset: EnumProperty(name="Render preset", items=_PRESETS, default="preview")
 
 
