@@ -127,7 +127,7 @@ class Plot:
 
 def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "viridis",
          opacity="linear", opacity_from=None, clim=None, unit_distance=None,
-         view: str = "iso",
+         view: str = "figure",
          projection: str = "PERSP", resolution=(512, 512), margin: float = 0.05,
          clip_planes=(), clip_box=None, name: str | None = None, scene=None,
          empty: bool = False, mode: str = "emission", light=(-1.0, -0.5, -1.0),
@@ -164,7 +164,7 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
     return Plot(volume, tf, camera, obj, ud, tuple(clip_planes), clip_box, mode)
 
 
-def frame_object(obj, view: str = "iso", projection: str = "PERSP", scene=None,
+def frame_object(obj, view: str = "figure", projection: str = "PERSP", scene=None,
                  margin: float = 0.05) -> Camera:
     """Point the scene camera at a volplot volume object from a named view."""
     scene = scene or bpy.context.scene

@@ -38,7 +38,7 @@ def test_check_an_expression_prints_the_comparison(tmp_path):
 
 
 def test_check_a_saved_blend(empty_scene, tmp_path):
-    p = volplot.plot("x*x + y*y + z*z", bounds=((-1, 1),) * 3, shape=(24, 24, 24),
+    p = volplot.plot("exp(-4*(x*x + y*y + z*z))", bounds=((-1, 1),) * 3, shape=(24, 24, 24),
                      cmap="magma", opacity="sigmoid", resolution=(32, 32))
     again = Plot.from_object(p.object)
     assert again.unit_distance == pytest.approx(p.unit_distance, rel=1e-6)
