@@ -17,7 +17,6 @@ import dataclasses
 import os
 import warnings
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -342,7 +341,7 @@ class _Scan:
         if not block.size:
             return
         vals = block
-        lo, hi = _extremes(block)  # NaN and ±Inf show up in the extremes
+        lo, hi = block.min(), block.max()  # NaN and ±Inf show up in the extremes
         if dtype.kind == "f" and not (np.isfinite(lo) and np.isfinite(hi)):
             finite = np.isfinite(block)
             self._record_bad(~finite, self.offset - block.shape[0])
@@ -403,16 +402,6 @@ class _Scan:
         if not np.isfinite(lo):
             lo = hi = float(nan_value or 0.0)
         return float(lo), float(hi)
-
-
-def _extremes(block: np.ndarray):
-    """(min, max); on large blocks the two reductions run on two threads (numpy releases
-    the GIL while reducing)."""
-    if block.size < 2**22:
-        return block.min(), block.max()
-    with ThreadPoolExecutor(2) as pool:
-        low = pool.submit(np.min, block)
-        return low.result(), block.max()
 
 
 def _nan_replacement(nan, background: float) -> float | None:
