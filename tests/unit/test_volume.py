@@ -142,3 +142,13 @@ def test_nan_background_uses_the_volume_background():
     assert v.data[0, 0, 0] == -1000 and v.background == -1000
     with pytest.raises(VolumeError, match="background"):
         Volume.from_array(a, background=np.inf)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_found_in_any_chunk_of_a_large_array(bad):
+    a = np.random.default_rng(0).random((64, 64, 40)).astype(np.float32)  # > one chunk
+    a[-1, -1, -1] = bad
+    with pytest.raises(VolumeError, match="index \\(63, 63, 39\\)"):
+        Volume.from_array(a)
+    a[-1, -1, -1] = 0.5
+    assert Volume.from_array(a).value_range == (float(a.min()), float(a.max()))
