@@ -77,6 +77,30 @@ class VOLPLOT_OT_frame_camera(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class VOLPLOT_OT_check_render(bpy.types.Operator):
+    """Render the active volume with the check preset and the reference caster, and
+    report how far apart they are"""
+
+    bl_idname = "volplot.check_render"
+    bl_label = "Check Against Reference"
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return obj is not None and obj.type == "VOLUME" and "volplot" in obj
+
+    def execute(self, context):
+        try:
+            c = volplot.Plot.from_object(context.active_object, context.scene).check()
+        except VolplotError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        level = "INFO" if c.rmse <= 1e-3 else "WARNING"
+        self.report({level}, f"Cycles vs reference caster: RMSE {c.rmse:.2e}, "
+                             f"PSNR {c.psnr:.1f} dB, max error {c.max_abs:.2e}")
+        return {"FINISHED"}
+
+
 class VOLPLOT_OT_apply_preset(bpy.types.Operator):
     """Set Cycles for the chosen volplot render preset"""
 
@@ -126,7 +150,7 @@ def _menu_import(self, context):
 
 
 CLASSES = (VolplotSettings, VOLPLOT_OT_add_expression, VOLPLOT_OT_frame_camera,
-           VOLPLOT_OT_apply_preset, VOLPLOT_OT_import_volume)
+           VOLPLOT_OT_apply_preset, VOLPLOT_OT_check_render, VOLPLOT_OT_import_volume)
 
 
 def register_properties():

@@ -28,6 +28,7 @@ class VOLPLOT_PT_plot(bpy.types.Panel):
         col.operator("volplot.frame_camera", icon="CAMERA_DATA")
         col.prop(s, "preset")
         col.operator("volplot.apply_preset", icon="SCENE")
+        col.operator("volplot.check_render", icon="CHECKMARK")
 
 
 CLASSES = (VOLPLOT_PT_plot,)

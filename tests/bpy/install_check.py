@@ -32,6 +32,9 @@ obj = bpy.data.objects.get("density")
 tf = volplot.scene.read_material(obj.data.materials[0])[0] if obj else None
 facts["ui_plot_alpha_at_vmin"] = None if tf is None else float(tf.evaluate(tf.vmin)[1])
 facts["ui_plot_alpha_at_vmax"] = None if tf is None else float(tf.evaluate(tf.vmax)[1])
+bpy.context.scene.render.resolution_x = bpy.context.scene.render.resolution_y = 24
+bpy.context.view_layer.objects.active = obj
+facts["check_render"] = list(bpy.ops.volplot.check_render())
 addon_utils.disable(pkg, default_set=True)
 facts["registered_after_disable"] = [c.__name__ for c in classes if c.is_registered]
 facts["volplot_after_disable"] = "volplot" in sys.modules and sys.modules["volplot"] is module.addon

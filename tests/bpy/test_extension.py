@@ -61,3 +61,4 @@ def test_install_enable_twice_and_disable(built_zip, tmp_path):
     # the panel's one click: magma, opacity ramp from the 60th percentile
     assert facts["add_expression"] == ["FINISHED"]
     assert facts["ui_plot_alpha_at_vmin"] == 0.0 and facts["ui_plot_alpha_at_vmax"] > 0.99
+    assert facts["check_render"] == ["FINISHED"]
