@@ -24,6 +24,7 @@ from .scene import (
     add_to_scene,
     new_scene,
     read_camera,
+    read_clips,
     read_material,
     set_camera,
     with_required_fields,
@@ -56,8 +57,8 @@ class Plot:
     @classmethod
     def from_object(cls, obj, scene=None) -> Plot:
         """The Plot of a volplot volume already in a scene (built by a script, the UI or a
-        saved .blend): grid from its file, transfer function from its material, camera from
-        the scene. Clip planes live in the material and are not read back."""
+        saved .blend): grid from its file, transfer function and clipping from its material,
+        camera from the scene."""
         info = obj.get(PROP_KEY) if obj.type == "VOLUME" else None
         if info is None:
             raise SceneError(f"{obj.name!r} is not a volplot volume; add one with volplot.plot")
@@ -65,8 +66,10 @@ class Plot:
 
         meta = json.loads(info)
         volume = read_vdb(meta["file"], meta["grid"])
-        tf, ud, _ = read_material(obj.data.materials[0])
-        return cls(volume, tf, read_camera(scene or obj.users_scene[0]), obj, ud)
+        material = obj.data.materials[0]
+        tf, ud, _ = read_material(material)
+        planes, box = read_clips(material)
+        return cls(volume, tf, read_camera(scene or obj.users_scene[0]), obj, ud, planes, box)
 
     @property
     def scene(self):

@@ -217,6 +217,25 @@ def read_material(material):
     return tf, unit_distance, t["volplot.attribute"].attribute_name
 
 
+def read_clips(material) -> tuple[tuple, tuple | None]:
+    """The clip planes ``((point, normal), ...)`` and clip box ``(lo, hi)`` of a volplot
+    material, read from its inside-test nodes."""
+    t = material.node_tree.nodes
+    planes = []
+    i = 0
+    while f"volplot.plane{i}.dot" in t:
+        n = np.array(t[f"volplot.plane{i}.dot"].inputs[1].default_value, float)
+        offset = t[f"volplot.plane{i}.test"].inputs[1].default_value
+        planes.append((tuple(n * offset), tuple(n)))
+        i += 1
+    box = None
+    if "volplot.box0lo.test" in t:
+        lo = [t[f"volplot.box{a}lo.test"].inputs[1].default_value for a in range(3)]
+        hi = [-t[f"volplot.box{a}hi.test"].inputs[1].default_value for a in range(3)]
+        box = (tuple(lo), tuple(hi))
+    return tuple(planes), box
+
+
 def _read_labels(t, hidden):
     """A label-map material's classes back as a TransferFunction; ``hidden`` classes (kept
     in the material's volplot property) come back transparent and black."""

@@ -39,7 +39,8 @@ def test_check_an_expression_prints_the_comparison(tmp_path):
 
 def test_check_a_saved_blend(empty_scene, tmp_path):
     p = volplot.plot("exp(-4*(x*x + y*y + z*z))", bounds=((-1, 1),) * 3, shape=(24, 24, 24),
-                     cmap="magma", opacity="sigmoid", resolution=(32, 32))
+                     cmap="magma", opacity="sigmoid", resolution=(32, 32),
+                     clip_planes=[((0.1, 0, 0), (1, 0.2, 0))])  # read back from the .blend
     again = Plot.from_object(p.object)
     assert again.unit_distance == pytest.approx(p.unit_distance, rel=1e-6)
     np.testing.assert_array_equal(again.volume.data, p.volume.data)

@@ -16,6 +16,7 @@ from volplot.scene import (
     apply_settings,
     build_material,
     check_grid_binding,
+    read_clips,
     read_material,
     set_camera,
 )
@@ -179,3 +180,17 @@ def test_one_line_viridis_ramp_from_the_60th_percentile(empty_scene):
     np.testing.assert_allclose(back.evaluate(np.float64(back.vmax))[0],
                                TransferFunction.from_colormap("viridis", vmin=0, vmax=1)
                                .evaluate(1.0)[0], atol=2e-3)
+
+
+def test_clip_planes_and_box_read_back(empty_scene):
+    planes = [((0.1, 0, 0), (2, 0, 0)), ((0, 0, -0.2), (0, 1, 1))]
+    box = ((-0.5, -0.6, -0.7), (0.5, 0.6, 0.4))
+    mat = build_material(TFS["viridis-threshold"], "density", 0.1, clip_planes=planes,
+                         clip_box=box)
+    back_planes, back_box = read_clips(mat)
+    for (p, n), (bp, bn) in zip(planes, back_planes):
+        n = np.asarray(n, float) / np.linalg.norm(n)
+        np.testing.assert_allclose(bn, n, atol=1e-6)
+        assert np.dot(n, bp) == pytest.approx(np.dot(n, p), abs=1e-6)  # the same plane
+    np.testing.assert_allclose(back_box, box, atol=1e-6)
+    assert read_clips(build_material(TFS["viridis-threshold"], "density", 0.1)) == ((), None)
