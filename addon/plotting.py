@@ -36,6 +36,8 @@ from .volume import Volume, as_volume
 CHECK_STEP = 0.125
 #: Scattering events Cycles follows in lit figures.
 LIT_BOUNCES = 4
+#: Data-block collections a plot adds to; a failed plot removes what it added (objects first).
+_CREATED = ("objects", "volumes", "materials", "cameras", "lights")
 #: Options of the reference caster's set-up (the rest are per-render options).
 _CASTER_SETUP = ("step", "preintegrated", "mode", "lut_size", "empty_space_skipping",
                  "lighting")
@@ -153,7 +155,7 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
     ud = float(unit_distance or tf.unit_distance or volume.default_unit_distance)
     camera = Camera.frame(_render_bounds(volume), view=view, projection=projection,
                           margin=margin, resolution=tuple(resolution))
-    before = set(bpy.data.objects)
+    before = {kind: set(getattr(bpy.data, kind)) for kind in _CREATED}
     try:
         obj = add_to_scene(volume, tf, name=name, scene=scene, unit_distance=ud,
                            clip_planes=clip_planes, clip_box=clip_box, mode=mode)
@@ -161,8 +163,10 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
         if mode == "lit":
             add_key_light(light, scene=scene)
     except VolplotError:
-        for obj in set(bpy.data.objects) - before:
-            bpy.data.objects.remove(obj)
+        for kind in _CREATED:  # objects first, then the data they used
+            blocks = getattr(bpy.data, kind)
+            for block in set(blocks) - before[kind]:
+                blocks.remove(block)
         raise
     return Plot(volume, tf, camera, obj, ud, tuple(clip_planes), clip_box, mode)
 

@@ -194,3 +194,17 @@ def test_clip_planes_and_box_read_back(empty_scene):
         assert np.dot(n, bp) == pytest.approx(np.dot(n, p), abs=1e-6)  # the same plane
     np.testing.assert_allclose(back_box, box, atol=1e-6)
     assert read_clips(build_material(TFS["viridis-threshold"], "density", 0.1)) == ((), None)
+
+
+def test_a_failed_plot_leaves_the_scene_as_it_was(empty_scene, monkeypatch):
+    from volplot import plotting
+
+    def fail(*args, **kwargs):
+        raise SceneError("camera refused")
+
+    kinds = ("objects", "volumes", "materials", "cameras", "lights")
+    before = {k: len(getattr(bpy.data, k)) for k in kinds}
+    monkeypatch.setattr(plotting, "set_camera", fail)
+    with pytest.raises(SceneError, match="camera refused"):
+        volplot.plot("x*y*z", shape=(8, 8, 8), mode="lit")
+    assert {k: len(getattr(bpy.data, k)) for k in kinds} == before
