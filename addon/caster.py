@@ -85,13 +85,10 @@ def raycast(volume, tf, camera, step=None, background=(0.0, 0.0, 0.0), early_ter
 
     >>> import numpy as np, volplot
     >>> from volplot.camera import Camera
-    >>> class TF:
-    ...     unit_distance = 1.0
-    ...     def evaluate(self, s):
-    ...         s = np.asarray(s, float)
-    ...         return np.ones(s.shape + (3,)), np.full(s.shape, 0.5)
+    >>> tf = volplot.TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity=0.5,
+    ...                                           unit_distance=1.0)
     >>> v = volplot.Volume.from_array(np.ones((4, 4, 4)))
-    >>> img = raycast(v, TF(), Camera.frame(v.bounds, "+z", resolution=(8, 8)))
+    >>> img = raycast(v, tf, Camera.frame(v.bounds, "+z", resolution=(8, 8)))
     >>> float(img[4, 4, 3]) > 0.9
     True
     """
@@ -109,14 +106,10 @@ class Raycaster:
     Build it once to render many cameras of one volume and transfer function.
 
     >>> import numpy as np, volplot
-    >>> from volplot.camera import Camera, turntable
-    >>> class TF:
-    ...     unit_distance = 1.0
-    ...     def evaluate(self, s):
-    ...         s = np.asarray(s, float)
-    ...         return np.ones(s.shape + (3,)), np.full(s.shape, 0.5)
+    >>> from volplot.camera import turntable
+    >>> tf = volplot.TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity=0.5)
     >>> v = volplot.Volume.from_array(np.ones((4, 4, 4)))
-    >>> rc = Raycaster(v, TF())
+    >>> rc = Raycaster(v, tf)
     >>> frames = [rc.render(c) for c in turntable(v.bounds, 3, resolution=(8, 8))]
     """
 

@@ -41,9 +41,3 @@ def node_tree(idblock):
     if VERSION < (5, 0, 0) and not idblock.use_nodes:
         idblock.use_nodes = True
     return idblock.node_tree
-
-
-def expose_bundled_modules() -> None:
-    """Make bpy's bundled modules (openvdb, OpenImageIO) importable (4.4+)."""
-    if hasattr(bpy.utils, "expose_bundled_modules"):
-        bpy.utils.expose_bundled_modules()
