@@ -6,11 +6,12 @@ to it inside Blender, so scripts and the UI call the same code.
 
 import sys
 
+import bpy
+
 from . import addon, operators, panels
 
 _CLASSES = (*operators.CLASSES, *panels.CLASSES)
-_register_classes, _unregister_classes = __import__("bpy").utils.register_classes_factory(
-    _CLASSES)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(_CLASSES)
 _previous_module = None
 
 
@@ -22,6 +23,7 @@ def register():
     _register_classes()
     operators.register_properties()
     operators.register_menus()
+    bpy.app.handlers.depsgraph_update_post.append(_culling_guard)
     if sys.modules.get("volplot") is not addon:
         _previous_module = sys.modules.get("volplot")
         sys.modules["volplot"] = addon
@@ -29,6 +31,8 @@ def register():
 
 def unregister():
     """Remove everything register() added."""
+    if _culling_guard in bpy.app.handlers.depsgraph_update_post:
+        bpy.app.handlers.depsgraph_update_post.remove(_culling_guard)
     operators.unregister_menus()
     operators.unregister_properties()
     _unregister_classes()
@@ -37,6 +41,15 @@ def unregister():
             sys.modules["volplot"] = _previous_module
         else:
             del sys.modules["volplot"]
+
+
+@bpy.app.handlers.persistent
+def _culling_guard(scene, depsgraph):
+    """After a material edit, stop Cycles reading grids culled for an older transfer
+    function (addon/culling.py)."""
+    from .addon.scene import culling_guard
+
+    culling_guard(scene, depsgraph)
 
 
 def _unregister_if_registered():

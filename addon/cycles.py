@@ -21,7 +21,7 @@ import numpy as np
 
 from .errors import RenderError
 from .render_settings import RenderSettings
-from .scene import apply_settings, check_grid_binding
+from .scene import PROP_KEY, apply_settings, check_grid_binding, refresh_culling
 
 _FORMATS = {".png": "PNG", ".exr": "OPEN_EXR", ".tif": "TIFF", ".tiff": "TIFF"}
 
@@ -52,6 +52,8 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
         raise RenderError("the scene has no camera; call volplot.scene.set_camera first")
     for obj in scene.objects:
         if obj.type == "VOLUME":
+            if PROP_KEY in obj:
+                refresh_culling(obj)
             check_grid_binding(obj)
     tmpdir = Path(tempfile.mkdtemp(prefix="volplot-render-"))
     try:

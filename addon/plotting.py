@@ -136,7 +136,7 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
          projection: str = "PERSP", resolution=(512, 512), margin: float = 0.05,
          clip_planes=(), clip_box=None, name: str | None = None, scene=None,
          empty: bool = False, mode: str = "emission", light=(-1.0, -0.5, -1.0),
-         **volume_options) -> Plot:
+         cull: bool = True, **volume_options) -> Plot:
     """Plot an array, expression, callable, Volume or file in the current Blender scene.
 
     ``cmap``, ``opacity``, ``opacity_from`` (transparent below this value or percentile,
@@ -144,7 +144,9 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
     transfer function; ``bounds``/``shape`` sample expressions and callables. ``empty=True``
     starts from an empty scene. ``mode="lit"`` makes a shaded figure instead of the
     integral plot: the volume scatters (albedo from the colormap, same σ) the light of a sun
-    shining along ``light`` and of the background. A failed call leaves the scene as it was.
+    shining along ``light`` and of the background. ``cull=False`` makes Cycles march the
+    full grid instead of skipping what the TF hides (the same image, slower; see
+    volplot.culling). A failed call leaves the scene as it was.
     """
     if empty:
         new_scene()
@@ -158,7 +160,7 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
     before = {kind: set(getattr(bpy.data, kind)) for kind in _CREATED}
     try:
         obj = add_to_scene(volume, tf, name=name, scene=scene, unit_distance=ud,
-                           clip_planes=clip_planes, clip_box=clip_box, mode=mode)
+                           clip_planes=clip_planes, clip_box=clip_box, mode=mode, cull=cull)
         set_camera(camera, scene)
         if mode == "lit":
             add_key_light(light, scene=scene)

@@ -17,7 +17,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from . import compat
+from . import compat, culling
 from .errors import SceneError
 from .material import FRAMES, GRADIENT_GRID, labels_spec, material_spec
 from .render_settings import RenderSettings, preset
@@ -272,11 +272,15 @@ def label_classes(volume: Volume, tf) -> list:
 
 # ------------------------------------------------------------------ objects
 def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_distance=None,
-                 clip_planes=(), clip_box=None, folder=None, mode: str = "emission"):
+                 clip_planes=(), clip_box=None, folder=None, mode: str = "emission",
+                 cull: bool = True):
     """Add (or update in place) a Volume object rendered through a TransferFunction.
 
     The .vdb is written once per content (hashed). The object has an identity transform
     (spacing and origin live in the grid transform), full precision, clipping 0, object space.
+    With ``cull`` Cycles reads a second grid in which voxels the TF can never show are
+    background (volplot.culling: the same image, fewer steps); the full grid stays the
+    object's source of truth.
 
     >>> from volplot import Volume, TransferFunction
     >>> vol = Volume.from_expression("x*y*z", ((-1, 1),) * 3, (8, 8, 8))
@@ -294,28 +298,82 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
         raise SceneError(f"object {name!r} exists and is a {obj.type}, not a volume; "
                          "pass another name")
     data = obj.data if obj is not None else bpy.data.volumes.new(name)
-    data.filepath = str(path)
     data.render.precision = "FULL"
     data.render.clipping = 0.0
     data.render.space = "OBJECT"
-    data.grids.load()
-    grids = {g.name for g in data.grids}
-    if volume.name not in grids:
-        raise SceneError(f"{path} has grids {sorted(grids)}, not {volume.name!r}")
     mat = data.materials[0] if len(data.materials) else None
     classes = label_classes(volume, tf) if volume.is_labels else None
     mat = build_material(tf, volume.name, ud, mat, clip_planes, clip_box,
                          None if classes else _domain_box(volume, tf), mode, classes)
     if not len(data.materials):
         data.materials.append(mat)
+    hidden = _hidden(mat, volume.background) if cull and not classes else None
+    render_path = _culled_file(volume, hidden, folder) if hidden else None
+    data.filepath = str(render_path or path)
+    data.grids.load()
+    grids = {g.name for g in data.grids}
+    if volume.name not in grids:
+        raise SceneError(f"{path} has grids {sorted(grids)}, not {volume.name!r}")
     if obj is None:
         obj = bpy.data.objects.new(name, data)
         scene.collection.objects.link(obj)
     shift = [-compat.VOXEL_SAMPLE_OFFSET * s for s in volume.spacing]  # 0 from Blender 5.0
     obj.matrix_world = _to_blender_matrix(_translation(shift))
-    obj[PROP_KEY] = json.dumps({"grid": volume.name, "file": str(path), "unit_distance": ud,
-                                "units": volume.units})
+    obj[PROP_KEY] = json.dumps({
+        "grid": volume.name, "file": str(path), "unit_distance": ud, "units": volume.units,
+        "background": volume.background,
+        "culled": culling.interval_to_json(hidden if render_path else None)})
     return obj
+
+
+def _hidden(material, background: float):
+    """The interval the material's transfer function hides (None: nothing can be culled)."""
+    try:
+        tf = read_material(material)[0]
+    except SceneError:  # no longer a volplot material: nothing is known to be hidden
+        return None
+    return culling.hidden_interval(tf, background)
+
+
+def _culled_file(volume: Volume, hidden, folder) -> Path | None:
+    """The grid file of the culled volume, or None when culling removes nothing."""
+    culled = culling.cull(volume, hidden)
+    return None if culled is volume else grid_file(culled, folder)
+
+
+def refresh_culling(obj, recull: bool = True) -> bool:
+    """Keep the culled grid only while the material still hides what was culled.
+
+    After an edit that shows culled values, Cycles reads the full grid again, or (with
+    ``recull``) a grid culled for the edited TF. Returns whether the grid file changed.
+    """
+    raw = obj.get(PROP_KEY) if obj.type == "VOLUME" else None
+    meta = json.loads(raw) if raw else {}
+    culled = culling.interval_from_json(meta.get("culled"))
+    if culled is None or not len(obj.data.materials):
+        return False
+    hidden = _hidden(obj.data.materials[0], meta["background"])
+    if culling.covers(hidden, culled):
+        return False
+    path = None
+    if recull and hidden is not None:
+        from .vdb import read_vdb
+
+        path = _culled_file(read_vdb(meta["file"], meta["grid"]), hidden,
+                            Path(meta["file"]).parent)
+    obj.data.filepath = str(path or meta["file"])
+    meta["culled"] = culling.interval_to_json(hidden if path else None)
+    obj[PROP_KEY] = json.dumps(meta)
+    return True
+
+
+def culling_guard(scene, depsgraph=None) -> None:
+    """depsgraph handler: after material edits, stop reading grids culled for an older TF."""
+    if depsgraph is not None and not depsgraph.id_type_updated("MATERIAL"):
+        return
+    for obj in scene.objects:
+        if obj.type == "VOLUME" and PROP_KEY in obj:
+            refresh_culling(obj, recull=False)
 
 
 def with_required_fields(volume: Volume, tf) -> Volume:

@@ -4,7 +4,9 @@ For the paper's function at each size, renders 512² with the ``check``, ``previ
 ``publication`` presets (and ``check`` at coarser step rates), times VTK's fixed-point CPU
 mapper on the same volume, transfer function and camera in the same run, and reports each
 Cycles image's RMSE and PSNR against the reference caster (⅛-voxel steps). Preview renders
-at its own 256² and is compared with a 256² reference.
+at its own 256² and is compared with a 256² reference. The ``check`` rows run twice: on
+the full grid (``cull=False``) and on the culled grid that ``plot`` makes by default
+(volplot.culling); the one-off cost of writing the culled grid is printed too.
 
     .venv/bin/python bench/bench_render.py [--sizes 128 256] [--resolution 512]
 """
@@ -34,7 +36,13 @@ def main(argv=None) -> None:
     for n in args.sizes:
         vol = paper_volume(n)
         tf = paper_tf(vol)
-        p = plot(vol, cmap=tf, view="iso", projection="PERSP", resolution=res, empty=True)
+        t = time.perf_counter()
+        full = plot(vol, cmap=tf, view="iso", projection="PERSP", resolution=res, empty=True,
+                    cull=False)
+        full_s = time.perf_counter() - t
+        t = time.perf_counter()
+        p = plot(vol, cmap=tf, view="iso", projection="PERSP", resolution=res, name="culled")
+        cull_s = time.perf_counter() - t
         fine = 0.125 * vol.spacing[0]
         t = time.perf_counter()
         reference = p.reference(step=fine, early_termination=1.0)
@@ -43,20 +51,29 @@ def main(argv=None) -> None:
         vtk_s = min(peer.render()[0] for _ in range(3))
         peer.close()
         print(f"\n{n}³ → {res[0]}²: VTK fixed-point {vtk_s:.3f} s (½-voxel steps); "
-              f"reference caster {ref_s:.1f} s (⅛-voxel steps)")
-        print(f"  {'preset':<22}{'seconds':>9}{'× VTK':>8}{'RMSE':>11}{'PSNR dB':>9}")
-        runs = [("check", {}), ("check step rate 0.5", {"step_rate": 0.5}),
-                ("check step rate 1", {"step_rate": 1.0}), ("preview", {}),
-                ("publication", {"samples": args.publication_samples})]
-        for label, changes in runs:
-            name = label.split()[0]
-            result = p.render(name, resolution=PRESETS[name].resolution or res, **changes)
+              f"reference caster {ref_s:.1f} s (⅛-voxel steps); plot set-up {full_s:.2f} s "
+              f"full grid, {cull_s:.2f} s culled")
+        print(f"  {'preset':<28}{'seconds':>9}{'× VTK':>8}{'RMSE':>11}{'PSNR dB':>9}")
+        checks = [("check", {}), ("check step rate 1", {"step_rate": 1.0}),
+                  ("check step rate 2", {"step_rate": 2.0})]
+        runs = [(f"{label}, full grid", changes, full) for label, changes in checks] + [
+            (f"{label}, culled", changes, p) for label, changes in checks] + [
+            ("preview, culled", {}, p),
+            ("publication, culled", {"samples": args.publication_samples}, p)]
+        for label, changes, which in runs:
+            name = label.split()[0].rstrip(",")
+            full.object.hide_render = which is not full
+            p.object.hide_render = which is not p
+            result = min((which.render(name, resolution=PRESETS[name].resolution or res,
+                                       **changes) for _ in range(1 if name == "publication"
+                                                                 else 2)),
+                         key=lambda r: r.seconds)
             ref = reference
             if result.rgba.shape[:2] != reference.shape[:2]:
                 cam = p.camera.replace(resolution=result.rgba.shape[1::-1])
                 ref = raycast(vol, tf.tabulated(), cam, step=fine, early_termination=1.0)
             c = compare(result.rgba, ref, ignore_alpha=True)
-            print(f"  {label:<22}{result.seconds:9.2f}{result.seconds / vtk_s:8.1f}"
+            print(f"  {label:<28}{result.seconds:9.2f}{result.seconds / vtk_s:8.1f}"
                   f"{c.rmse:11.2e}{c.psnr:9.1f}")
 
 

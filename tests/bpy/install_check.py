@@ -32,6 +32,15 @@ obj = bpy.data.objects.get("density")
 tf = volplot.scene.read_material(obj.data.materials[0])[0] if obj else None
 facts["ui_plot_alpha_at_vmin"] = None if tf is None else float(tf.evaluate(tf.vmin)[1])
 facts["ui_plot_alpha_at_vmax"] = None if tf is None else float(tf.evaluate(tf.vmax)[1])
+meta = json.loads(obj["volplot"])
+facts["culled"] = meta["culled"] is not None and obj.data.filepath != meta["file"]
+facts["guard_registered"] = module._culling_guard in bpy.app.handlers.depsgraph_update_post
+ramp = obj.data.materials[0].node_tree.nodes["volplot.opacity_ramp"].color_ramp
+for element in ramp.elements:  # a user edit in the shader editor: everything visible
+    element.alpha = max(element.alpha, 0.05)
+bpy.context.view_layer.update()  # runs depsgraph_update_post
+meta = json.loads(obj["volplot"])
+facts["full_grid_after_edit"] = meta["culled"] is None and obj.data.filepath == meta["file"]
 bpy.context.scene.render.resolution_x = bpy.context.scene.render.resolution_y = 24
 bpy.context.view_layer.objects.active = obj
 facts["check_render"] = list(bpy.ops.volplot.check_render())
@@ -39,4 +48,5 @@ addon_utils.disable(pkg, default_set=True)
 facts["registered_after_disable"] = [c.__name__ for c in classes if c.is_registered]
 facts["volplot_after_disable"] = "volplot" in sys.modules and sys.modules["volplot"] is module.addon
 facts["scene_settings_after_disable"] = hasattr(bpy.types.Scene, "volplot")
+facts["guard_after_disable"] = module._culling_guard in bpy.app.handlers.depsgraph_update_post
 print("FACTS " + json.dumps(facts))

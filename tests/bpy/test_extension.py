@@ -62,3 +62,8 @@ def test_install_enable_twice_and_disable(built_zip, tmp_path):
     assert facts["add_expression"] == ["FINISHED"]
     assert facts["ui_plot_alpha_at_vmin"] == 0.0 and facts["ui_plot_alpha_at_vmax"] > 0.99
     assert facts["check_render"] == ["FINISHED"]
+    # the panel's plot reads a culled grid; an edit that shows culled values switches
+    # Cycles back to the full grid through the depsgraph handler, removed on disable
+    assert facts["culled"] and facts["guard_registered"]
+    assert facts["full_grid_after_edit"]
+    assert not facts["guard_after_disable"]

@@ -108,8 +108,11 @@ def test_grid_file_is_reused_by_content(empty_scene, tmp_path, monkeypatch):
     monkeypatch.setenv("VOLPLOT_CACHE", str(tmp_path))
     add_to_scene(blob(), TFS["viridis-threshold"], name="a")
     add_to_scene(blob(), TFS["viridis-threshold"], name="b")
+    assert len(list((tmp_path / "vdb").glob("*.vdb"))) == 2  # the full grid and a culled one
     add_to_scene(blob(20), TFS["viridis-threshold"], name="c")
-    assert len(list((tmp_path / "vdb").glob("*.vdb"))) == 2
+    assert len(list((tmp_path / "vdb").glob("*.vdb"))) == 4
+    add_to_scene(blob(20), TFS["viridis-threshold"], name="d", cull=False)
+    assert len(list((tmp_path / "vdb").glob("*.vdb"))) == 4
 
 
 def test_misspelt_grid_name_raises(empty_scene):

@@ -1,0 +1,131 @@
+"""Exact empty-space culling of the grid Cycles reads.
+
+Cycles' biased ray marching walks every active leaf (8³ voxels) of the grid; a voxel the
+transfer function can never show still costs steps. A value interval ``[lo, hi]`` that the
+TF maps to zero opacity and that holds the grid background is *hidden*: any trilinear blend
+of values in it stays in it, so σ = 0 there. A voxel whose whole 3×3×3 neighbourhood is
+hidden touches only cells that are entirely hidden, so setting it to the background (which
+makes whole leaves inactive, and Cycles then skips them) changes no sample anywhere: the
+image is the same, only cheaper (about 2× for the paper's function).
+
+The culled grid is tied to the TF it was culled for; ``scene.refresh_culling`` falls back to
+the full grid when an edit of the ramps shows values inside the interval again.
+
+>>> import numpy as np
+>>> from volplot.transfer import TransferFunction
+>>> tf = TransferFunction.from_colormap("gray", vmin=0, vmax=1,
+...                                     opacity=("threshold", {"at": 0.5}))
+>>> lo, hi = hidden_interval(tf, background=0.0)
+>>> lo, round(hi, 3)
+(-inf, 0.496)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .volume import Volume
+
+#: Cycles bakes a Color Ramp into this many samples; culling keeps one table cell away from
+#: the first visible value, whatever the lookup's rounding.
+_TABLE = 256
+#: Points per table cell at which the zero set is also checked (narrow stops between samples).
+_FINE = 16
+#: Volumes above this many voxels are not culled (culling holds a full in-memory copy).
+MAX_VOXELS = 512**3
+
+
+def hidden_interval(tf, background: float) -> tuple[float, float] | None:
+    """The widest data interval around ``background`` that ``tf`` shows with zero opacity
+    (ends may be ±inf), shrunk by one ramp-table cell; None when the background is visible
+    (culling then keeps every voxel)."""
+    n = (_TABLE - 1) * _FINE + 1
+    t = np.linspace(0.0, 1.0, n)
+    zero = tf._evaluate_t(t)[1] == 0.0
+    table = zero[::_FINE]  # Cycles' table, interpolated: zero only between zero samples
+    j = np.arange(n) // _FINE
+    zero &= table[j] & (table[np.minimum(j + 1, _TABLE - 1)] | (np.arange(n) % _FINE == 0))
+    below = tf.outside == "transparent" or zero[0]  # what t < 0 evaluates to
+    above = tf.outside == "transparent" or zero[-1]
+    tb = float(tf.normalize(np.float64(background)))
+    if not np.isfinite(tb):  # log scale, background ≤ 0: t = −inf
+        tb = -np.inf
+    if tb < 0 or tb > 1:
+        if not (below if tb < 0 else above):
+            return None
+        k = 0 if tb < 0 else n - 1
+    else:
+        k = int(round(tb * (n - 1)))
+        if not zero[k]:
+            return None
+    lo_k, hi_k = k, k
+    while lo_k > 0 and zero[lo_k - 1]:
+        lo_k -= 1
+    while hi_k < n - 1 and zero[hi_k + 1]:
+        hi_k += 1
+    cell = 1.0 / (_TABLE - 1)
+    if tb < 0 and not zero[0]:  # only the region below the range is hidden
+        lo_t, hi_t = -np.inf, -cell
+    elif tb > 1 and not zero[-1]:
+        lo_t, hi_t = 1.0 + cell, np.inf
+    else:
+        lo_t = -np.inf if lo_k == 0 and below else t[lo_k] + cell
+        hi_t = np.inf if hi_k == n - 1 and above else t[hi_k] - cell
+    if not ((lo_t < tb or lo_t == tb == -np.inf) and (tb < hi_t or tb == hi_t == np.inf)):
+        return None
+    lo = -np.inf if lo_t == -np.inf else float(tf.denormalize(lo_t))
+    hi = np.inf if hi_t == np.inf else float(tf.denormalize(hi_t))
+    return lo, hi
+
+
+def cull(volume: Volume, interval) -> Volume:
+    """The volume with every voxel whose 3×3×3 neighbourhood lies in ``interval`` set to the
+    background (extra fields to theirs, 0); the volume itself when nothing would change."""
+    if interval is None or volume.is_labels or np.prod(volume.shape) > MAX_VOXELS:
+        return volume
+    lo, hi = interval
+    data = volume.array()
+    inside = np.pad((data >= lo) & (data <= hi), 1, constant_values=True)
+    for axis in range(3):  # separable 3×3×3 erosion; outside the array is background
+        n = inside.shape[axis]
+        take = [slice(None)] * 3
+        parts = []
+        for start in range(3):
+            take[axis] = slice(start, n - 2 + start)
+            parts.append(inside[tuple(take)])
+        inside = parts[0] & parts[1] & parts[2]
+    if not inside.any():
+        return volume
+    fields = {k: np.where(inside, np.zeros((), np.asarray(v).dtype), v)
+              for k, v in volume.fields.items()}
+    provenance = dict(volume.provenance, culled={
+        "hidden_interval": [_json_float(lo), _json_float(hi)],
+        "voxels": int(inside.sum())})
+    return Volume(np.where(inside, data.dtype.type(volume.background), data), volume.spacing,
+                  volume.origin, volume.name, volume.units, volume.value_range, provenance,
+                  fields, background=volume.background)
+
+
+def _json_float(v: float):
+    """±inf as None (JSON has no infinities)."""
+    return float(v) if np.isfinite(v) else None
+
+
+def interval_to_json(interval):
+    """An interval as a JSON list, ±inf as None."""
+    return None if interval is None else [_json_float(v) for v in interval]
+
+
+def interval_from_json(value):
+    """The inverse of interval_to_json."""
+    if value is None:
+        return None
+    lo, hi = value
+    return (-np.inf if lo is None else lo, np.inf if hi is None else hi)
+
+
+def covers(interval, inner) -> bool:
+    """Whether ``interval`` contains ``inner`` (both may be None: None covers nothing)."""
+    if inner is None:
+        return True
+    return interval is not None and interval[0] <= inner[0] and inner[1] <= interval[1]
