@@ -12,6 +12,7 @@ places voxel centres in world space where the Volume says they are.
 
 from __future__ import annotations
 
+import functools
 import glob
 import importlib
 import importlib.util
@@ -79,9 +80,14 @@ class WriteReport:
     """What a write stored: path, active voxels per grid, file and dense sizes in bytes."""
 
     path: Path
-    active_voxels: dict[str, int]
     file_bytes: int
     dense_bytes: int
+
+    @functools.cached_property
+    def active_voxels(self) -> dict[str, int]:
+        """Active voxels per grid, from the statistics OpenVDB wrote into the file."""
+        return {g.name: int(g.metadata["file_voxel_count"])
+                for g in openvdb_module().readAllGridMetadata(str(self.path))}
 
     @property
     def ratio(self) -> float:
@@ -154,12 +160,7 @@ def write_vdb(path, volume: Volume, tolerance: float = 0.0, overwrite: bool = Tr
         Path(tmp).unlink(missing_ok=True)
         raise
     n = int(np.prod(volume.shape))
-    return WriteReport(
-        path=path,
-        active_voxels={g.name: int(g.activeVoxelCount()) for g in grids},
-        file_bytes=path.stat().st_size,
-        dense_bytes=4 * n * len(grids),
-    )
+    return WriteReport(path=path, file_bytes=path.stat().st_size, dense_bytes=4 * n * len(grids))
 
 
 def read_vdb(path, name: str | None = None) -> Volume:

@@ -2,12 +2,14 @@
 
     .venv/bin/python bench/bench_vdb.py [--sizes 128 256 512] [--memmap-gib 4]
 
-Each measurement runs in a fresh process so its peak memory belongs to that case alone;
-memory is the process's heap (RssAnon, sampled), which excludes the page cache a memmap
-reads through. Bare
-openvdb is copyFromArray + prune + write of the same float32 array; volplot is
-``Volume.from_array(a).write_vdb(path)`` (checks, metadata, atomic write). The chunked case
-writes a float32 .npy memmap larger than the slab size.
+Bare openvdb is copyFromArray + prune + write of the same float32 array; volplot is
+``Volume.from_array(a).write_vdb(path)`` (NaN/range scan, metadata, atomic write). Times
+come from one process per size that alternates the two on the same array ``--repeat``
+times: the overhead is the median of the paired ratios (each volplot run against the bare
+run next to it), which two busy cores scatter far less than single fresh-process runs
+(±10 %). Memory comes from a fresh process per case, so its peak belongs to that case alone:
+the process's heap (RssAnon, sampled), which excludes the page cache a memmap reads
+through. The chunked case writes a float32 .npy memmap larger than the slab size.
 """
 
 from __future__ import annotations
@@ -67,36 +69,54 @@ def _anon_mib() -> float:
     return 0.0
 
 
-def case(kind: str, n: int, folder: str) -> dict:
-    """Run one case in this process and return seconds and peak memory."""
+def write(kind: str, a, path: Path) -> float:
+    """Seconds to write ``a`` to ``path`` the bare openvdb way or the volplot way."""
     import volplot
     from volplot.vdb import openvdb_module
 
     vdb = openvdb_module()
+    t0 = time.perf_counter()
+    if kind == "bare":
+        g = vdb.FloatGrid()
+        g.copyFromArray(a)
+        g.prune()
+        g.name = "density"
+        vdb.write(str(path), grids=[g])
+    else:
+        volplot.Volume.from_array(a).write_vdb(path)
+    return time.perf_counter() - t0
+
+
+def timing(n: int, folder: str, repeat: int) -> dict:
+    """Alternate bare and volplot writes of one array in this process."""
+    a = paper_function(n)
+    times = {"bare": [], "volplot": []}
+    for r in range(repeat):
+        for kind, ts in times.items():  # a new file each time: overwriting a file on ext4
+            path = Path(folder) / f"t-{kind}-{n}-{r}.vdb"  # costs a flush (auto_da_alloc)
+            ts.append(write(kind, a, path))
+            path.unlink()
+    return times
+
+
+def case(kind: str, n: int, folder: str) -> dict:
+    """Run one case in this process and return seconds and peak memory."""
     path = Path(folder) / f"{kind}-{n}.vdb"
     if kind == "memmap":
         a = np.load(Path(folder) / f"mm-{n}.npy", mmap_mode="r")
     else:
         a = paper_function(n)
     with PeakAnon() as mem:
-        t0 = time.perf_counter()
-        if kind == "bare":
-            g = vdb.FloatGrid()
-            g.copyFromArray(a)
-            g.prune()
-            g.name = "density"
-            vdb.write(str(path), grids=[g])
-        else:
-            volplot.Volume.from_array(a).write_vdb(path)
-        seconds = time.perf_counter() - t0
+        seconds = write("bare" if kind == "bare" else "volplot", a, path)
     return {"kind": kind, "n": n, "seconds": seconds, "array_mib": a.nbytes / 2**20,
             "peak_anon_mib": mem.peak, "anon_growth_mib": mem.peak - mem.start,
             "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
             "file_mib": path.stat().st_size / 2**20}
 
 
-def run(kind: str, n: int, folder: str) -> dict:
-    out = subprocess.run([sys.executable, __file__, "--case", kind, str(n), folder],
+def run(kind: str, n: int, folder: str, repeat: int = 1) -> dict:
+    out = subprocess.run([sys.executable, __file__, "--case", kind, str(n), folder,
+                          "--repeat", str(repeat)],
                          check=True, capture_output=True, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
@@ -104,29 +124,29 @@ def run(kind: str, n: int, folder: str) -> dict:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", type=int, nargs="+", default=[128, 256, 512])
-    p.add_argument("--repeat", type=int, default=2)
+    p.add_argument("--repeat", type=int, default=7, help="alternating timing runs per size")
     p.add_argument("--memmap-n", type=int, default=1024,
                    help="edge of the float32 memmap case (1024 → 4 GiB)")
     p.add_argument("--case", nargs=3, help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.case:
         kind, n, folder = args.case
-        print(json.dumps(case(kind, int(n), folder)))
+        out = timing(int(n), folder, args.repeat) if kind == "timing" else case(kind, int(n),
+                                                                                 folder)
+        print(json.dumps(out))
         return
     with tempfile.TemporaryDirectory(dir=".") as folder:
-        print(f"{'n':>5} {'bare s':>8} {'volplot s':>10} {'overhead':>9} {'array MiB':>10} "
-              f"{'bare mem+':>10} {'volplot mem+':>13} {'mem+/array':>11}")
+        print(f"{'n':>5} {'bare s':>8} {'volplot s':>10} {'overhead':>9} {'(range)':>16} "
+              f"{'array MiB':>10} {'bare mem+':>10} {'volplot mem+':>13} {'mem+/array':>11}")
         for n in args.sizes:
-            rows = {"bare": [], "volplot": []}
-            for _ in range(args.repeat):  # alternate to share machine noise
-                for kind in rows:
-                    rows[kind].append(run(kind, n, folder))
-            b = min(r["seconds"] for r in rows["bare"])
-            v = min(r["seconds"] for r in rows["volplot"])
-            vr = max(r["anon_growth_mib"] for r in rows["volplot"])
-            br = max(r["anon_growth_mib"] for r in rows["bare"])
-            arr = rows["volplot"][0]["array_mib"]
-            print(f"{n:>5} {b:8.3f} {v:10.3f} {100 * (v / b - 1):8.1f}% {arr:10.1f} "
+            t = run("timing", n, folder, args.repeat)
+            ratios = np.array(t["volplot"]) / np.array(t["bare"]) - 1
+            mem = {kind: run(kind, n, folder) for kind in ("bare", "volplot")}
+            vr, br = (mem[k]["anon_growth_mib"] for k in ("volplot", "bare"))
+            arr = mem["volplot"]["array_mib"]
+            spread = f"{100 * ratios.min():+.0f}…{100 * ratios.max():+.0f} %"
+            print(f"{n:>5} {min(t['bare']):8.3f} {min(t['volplot']):10.3f} "
+                  f"{100 * np.median(ratios):8.1f}% {spread:>16} {arr:10.1f} "
                   f"{br:10.1f} {vr:13.1f} {vr / arr:11.2f}")
         n = args.memmap_n
         mm = np.lib.format.open_memmap(Path(folder) / f"mm-{n}.npy", "w+", np.float32,
