@@ -126,7 +126,7 @@ def to_grids(volume: Volume, tolerance: float = 0.0, shell: bool = False) -> lis
             grid = _shell_grid(vdb, vol, background, tolerance)
         else:
             grid = _new_grid(vdb, vol, background)
-            for i0, block in vol.slabs():
+            for i0, block in _blocks(vol):
                 grid.copyFromArray(block, (i0, 0, 0), _typed(grid, tolerance))
         grid.prune(_typed(grid, tolerance))
         grid.name = name
@@ -244,6 +244,17 @@ def _shell_grid(vdb, vol: Volume, background: float, tolerance: float):
         current = nxt
     grid.background = _typed(grid, background)
     return grid
+
+
+def _blocks(vol: Volume):
+    """The array in one piece when it is already in memory as the grid's dtype (one
+    parallel copy), else slab by slab (lazy sources, conversions)."""
+    a = vol.data
+    dtype = np.int32 if vol.is_labels else np.float32
+    if (type(a) is np.ndarray and a.dtype == dtype and a.flags.c_contiguous
+            and a.flags.writeable):
+        return [(0, a)]
+    return vol.slabs()
 
 
 def _new_grid(vdb, vol: Volume, background: float):

@@ -88,15 +88,37 @@ def write(kind: str, a, path: Path) -> float:
 
 
 def timing(n: int, folder: str, repeat: int) -> dict:
-    """Alternate bare and volplot writes of one array in this process."""
+    """Alternate bare and volplot writes of one array in this process; also time volplot's
+    own steps (the value scan of ``from_array``, grids, file) next to the bare calls."""
+    from volplot.vdb import openvdb_module, to_grids
+
+    vdb = openvdb_module()
     a = paper_function(n)
-    times = {"bare": [], "volplot": []}
+    times = {"bare": [], "volplot": [], "scan": [], "grids": [], "bare_copy": []}
     for r in range(repeat):
-        for kind, ts in times.items():  # a new file each time: overwriting a file on ext4
+        for kind in ("bare", "volplot"):  # a new file each time: overwriting a file on ext4
             path = Path(folder) / f"t-{kind}-{n}-{r}.vdb"  # costs a flush (auto_da_alloc)
-            ts.append(write(kind, a, path))
+            times[kind].append(write(kind, a, path))
             path.unlink()
+        t0 = time.perf_counter()
+        g = vdb.FloatGrid()
+        g.copyFromArray(a)
+        g.prune()
+        t1 = time.perf_counter()
+        v = volplot_volume(a)
+        t2 = time.perf_counter()
+        to_grids(v)
+        t3 = time.perf_counter()
+        times["bare_copy"].append(t1 - t0)
+        times["scan"].append(t2 - t1)
+        times["grids"].append(t3 - t2)
     return times
+
+
+def volplot_volume(a):
+    import volplot
+
+    return volplot.Volume.from_array(a)
 
 
 def case(kind: str, n: int, folder: str) -> dict:
@@ -138,6 +160,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory(dir=".") as folder:
         print(f"{'n':>5} {'bare s':>8} {'volplot s':>10} {'overhead':>9} {'(range)':>16} "
               f"{'array MiB':>10} {'bare mem+':>10} {'volplot mem+':>13} {'mem+/array':>11}")
+        steps = []
         for n in args.sizes:
             t = run("timing", n, folder, args.repeat)
             ratios = np.array(t["volplot"]) / np.array(t["bare"]) - 1
@@ -148,6 +171,14 @@ def main() -> None:
             print(f"{n:>5} {min(t['bare']):8.3f} {min(t['volplot']):10.3f} "
                   f"{100 * np.median(ratios):8.1f}% {spread:>16} {arr:10.1f} "
                   f"{br:10.1f} {vr:13.1f} {vr / arr:11.2f}")
+            med = {k: float(np.median(v)) for k, v in t.items()}
+            steps.append(f"{n:>5} {1e3 * med['scan']:9.1f} {1e3 * med['grids']:10.1f} "
+                         f"{1e3 * med['bare_copy']:10.1f} "
+                         f"{100 * med['scan'] / med['bare']:13.1f}%")
+        print(f"\nvolplot's own steps (medians, ms; the scan is the NaN/Inf check and range):\n"
+              f"{'n':>5} {'scan':>9} {'to_grids':>10} {'bare copy':>10} "
+              f"{'scan / bare':>14}")
+        print("\n".join(steps))
         n = args.memmap_n
         mm = np.lib.format.open_memmap(Path(folder) / f"mm-{n}.npy", "w+", np.float32,
                                        (n, n, n))
