@@ -211,6 +211,10 @@ def vdb_info(path) -> list[dict]:
 
 
 # ---------------------------------------------------------------------- helpers
+#: Slab size of the shell writer: its few temporaries per slab stay cache-sized.
+_SHELL_SLAB_BYTES = 4 * 2**20
+
+
 def _shell_grid(vdb, vol: Volume, background: float, tolerance: float):
     """A grid of ``vol`` whose active set is dilated by one voxel (values unchanged).
 
@@ -222,7 +226,7 @@ def _shell_grid(vdb, vol: Volume, background: float, tolerance: float):
     sentinel = float(np.floor(min(lo, background) - 1.0 - abs(lo)))
     grid = _new_grid(vdb, vol, sentinel)
     nx = vol.shape[0]
-    slabs = vol.slabs()
+    slabs = vol.slabs(_SHELL_SLAB_BYTES)
     current = next(slabs)
     previous_plane = None
     for nxt in (*slabs, None):
@@ -234,7 +238,7 @@ def _shell_grid(vdb, vol: Volume, background: float, tolerance: float):
             ext[0, 1:-1, 1:-1] = previous_plane
         if nxt is not None:
             ext[-1, 1:-1, 1:-1] = nxt[1][0]
-        active = np.abs(ext.astype(np.float64) - background) > tolerance
+        active = (ext != fill) if tolerance == 0 else np.abs(ext - fill) > tolerance
         out = np.where(_dilate(active), ext, ext.dtype.type(sentinel))
         first = 0 if i0 == 0 else 1
         last = out.shape[0] if i1 == nx else out.shape[0] - 1
