@@ -82,6 +82,7 @@ def write(kind: str, a, path: Path) -> float:
         g.prune()
         g.name = "density"
         vdb.write(str(path), grids=[g])
+        del g  # freeing the tree is timed on both sides (write_vdb frees its grids inside)
     else:
         volplot.Volume.from_array(a).write_vdb(path)
     return time.perf_counter() - t0
