@@ -21,7 +21,13 @@ import numpy as np
 
 from .errors import RenderError
 from .render_settings import RenderSettings
-from .scene import PROP_KEY, apply_settings, check_grid_binding, refresh_culling
+from .scene import (
+    PROP_KEY,
+    apply_settings,
+    check_grid_binding,
+    refresh_culling,
+    warn_visible_background,
+)
 
 _FORMATS = {".png": "PNG", ".exr": "OPEN_EXR", ".tif": "TIFF", ".tiff": "TIFF"}
 
@@ -54,6 +60,7 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
         if obj.type == "VOLUME":
             if PROP_KEY in obj:
                 refresh_culling(obj)
+                warn_visible_background(obj)
             check_grid_binding(obj)
     tmpdir = Path(tempfile.mkdtemp(prefix="volplot-render-"))
     try:

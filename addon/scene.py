@@ -367,6 +367,30 @@ def refresh_culling(obj, recull: bool = True) -> bool:
     return True
 
 
+def warn_visible_background(obj) -> None:
+    """Warn when an edited material shows the grid background but has no domain clip:
+    Cycles then renders a skin of it up to a leaf (8 voxels) beyond the array."""
+    raw = obj.get(PROP_KEY) if obj.type == "VOLUME" else None
+    meta = json.loads(raw) if raw else {}
+    if "background" not in meta or not len(obj.data.materials):
+        return
+    mat = obj.data.materials[0]
+    if mat is None or mat.node_tree is None or "volplot.domain0lo.test" in mat.node_tree.nodes:
+        return
+    try:
+        tf = read_material(mat)[0]
+    except SceneError:
+        return
+    alpha = float(np.asarray(tf.evaluate(np.float64(meta["background"]))[1]))
+    if alpha > 0:
+        warnings.warn(
+            f"{obj.name!r}: the material now gives the grid background ({meta['background']:g})"
+            f" opacity {alpha:.3g}, so Cycles renders a skin of it up to 8 voxels beyond the "
+            "data, which the reference caster does not; run volplot.plot or add_to_scene again "
+            "with this transfer function (it clips the medium to the data), or keep the "
+            "background transparent", stacklevel=3)
+
+
 def culling_guard(scene, depsgraph=None) -> None:
     """depsgraph handler: after material edits, stop reading grids culled for an older TF."""
     if depsgraph is not None and not depsgraph.id_type_updated("MATERIAL"):

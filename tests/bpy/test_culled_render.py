@@ -5,6 +5,7 @@ medium)."""
 import json
 
 import numpy as np
+import pytest
 
 import volplot
 from volplot.metrics import compare
@@ -83,3 +84,20 @@ def test_edit_that_shows_everything_falls_back_to_the_full_grid(empty_scene):
     rgb = p.render("check").rgba[..., :3]
     edge = np.concatenate([rgb[0], rgb[-1], rgb[:, 0], rgb[:, -1]])
     assert rgb.max() > 0.05 and edge.max() < rgb.max()
+
+
+def test_edit_that_shows_the_background_warns(empty_scene):
+    vol, tf = paper()
+    p = plot(vol, cmap=tf, view="iso", resolution=(16, 16))
+    ramp = p.object.data.materials[0].node_tree.nodes["volplot.opacity_ramp"].color_ramp
+    ramp.elements[0].alpha = 0.05  # the background value (t = 0) becomes visible
+    with pytest.warns(UserWarning, match="background .* opacity 0.05"):
+        p.render("check")
+    with pytest.warns(UserWarning, match="skin"):  # rebuilt: the medium is clipped to the
+        p = plot(vol, cmap=read_material(p.object.data.materials[0])[0], view="iso",
+                 resolution=(16, 16))  # data, and plot says why
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        p.render("check")
