@@ -326,6 +326,12 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     return obj
 
 
+def _plot_info(obj) -> dict:
+    """What add_to_scene recorded on a volume object ({} for other objects)."""
+    raw = obj.get(PROP_KEY) if obj.type == "VOLUME" else None
+    return json.loads(raw) if raw else {}
+
+
 def _hidden(material, background: float):
     """The interval the material's transfer function hides (None: nothing can be culled)."""
     try:
@@ -347,8 +353,7 @@ def refresh_culling(obj, recull: bool = True) -> bool:
     After an edit that shows culled values, Cycles reads the full grid again, or (with
     ``recull``) a grid culled for the edited TF. Returns whether the grid file changed.
     """
-    raw = obj.get(PROP_KEY) if obj.type == "VOLUME" else None
-    meta = json.loads(raw) if raw else {}
+    meta = _plot_info(obj)
     culled = culling.interval_from_json(meta.get("culled"))
     if culled is None or not len(obj.data.materials):
         return False
@@ -370,8 +375,7 @@ def refresh_culling(obj, recull: bool = True) -> bool:
 def warn_visible_background(obj) -> None:
     """Warn when an edited material shows the grid background but has no domain clip:
     Cycles then renders a skin of it up to a leaf (8 voxels) beyond the array."""
-    raw = obj.get(PROP_KEY) if obj.type == "VOLUME" else None
-    meta = json.loads(raw) if raw else {}
+    meta = _plot_info(obj)
     if "background" not in meta or not len(obj.data.materials):
         return
     mat = obj.data.materials[0]
@@ -381,7 +385,7 @@ def warn_visible_background(obj) -> None:
         tf = read_material(mat)[0]
     except SceneError:
         return
-    alpha = float(np.asarray(tf.evaluate(np.float64(meta["background"]))[1]))
+    alpha = _background_alpha(tf, meta["background"])
     if alpha > 0:
         warnings.warn(
             f"{obj.name!r}: the material now gives the grid background ({meta['background']:g})"
@@ -419,7 +423,7 @@ def _domain_box(volume: Volume, tf):
     """The field's support (voxel centres ± one voxel) when its background is not
     transparent, else None. Cycles marches whole leaf nodes beyond the array, where the
     field equals the background; the box keeps the medium to where the caster sees it."""
-    alpha = float(np.asarray(tf.evaluate(np.float64(volume.background))[1]))
+    alpha = _background_alpha(tf, volume.background)
     spacing = np.asarray(volume.spacing)
     support = volume.bounds[0] - spacing, volume.bounds[1] + spacing
     if _needs_ring(volume):
@@ -432,6 +436,11 @@ def _domain_box(volume: Volume, tf):
         "with zero opacity> to Volume.from_array (for example -1000 for CT in HU)",
         stacklevel=3)
     return support
+
+
+def _background_alpha(tf, background: float) -> float:
+    """The opacity the transfer function gives the grid background."""
+    return float(np.asarray(tf.evaluate(np.float64(background))[1]))
 
 
 def check_grid_binding(obj) -> None:

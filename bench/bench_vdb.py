@@ -91,6 +91,7 @@ def write(kind: str, a, path: Path) -> float:
 def timing(n: int, folder: str, repeat: int) -> dict:
     """Alternate bare and volplot writes of one array in this process; also time volplot's
     own steps (the value scan of ``from_array``, grids, file) next to the bare calls."""
+    import volplot
     from volplot.vdb import openvdb_module, to_grids
 
     vdb = openvdb_module()
@@ -106,7 +107,7 @@ def timing(n: int, folder: str, repeat: int) -> dict:
         g.copyFromArray(a)
         g.prune()
         t1 = time.perf_counter()
-        v = volplot_volume(a)
+        v = volplot.Volume.from_array(a)
         t2 = time.perf_counter()
         to_grids(v)
         t3 = time.perf_counter()
@@ -114,12 +115,6 @@ def timing(n: int, folder: str, repeat: int) -> dict:
         times["scan"].append(t2 - t1)
         times["grids"].append(t3 - t2)
     return times
-
-
-def volplot_volume(a):
-    import volplot
-
-    return volplot.Volume.from_array(a)
 
 
 def case(kind: str, n: int, folder: str) -> dict:
