@@ -201,15 +201,19 @@ class Camera:
         return 2.0 * math.atan(0.5 * self._plane()[2])
 
     # ------------------------------------------------------------------------ rays
-    def camera_rays(self) -> tuple[np.ndarray, np.ndarray]:
-        """Ray origins and unit directions in CAMERA coordinates, each (H, W, 3), row 0 top."""
+    def camera_rays(self, pixels=None) -> tuple[np.ndarray, np.ndarray]:
+        """Ray origins and unit directions in CAMERA coordinates, each (H, W, 3), row 0 top;
+        or (N, 3) for the flat pixel indices ``pixels`` (``row * W + column``)."""
         w, h = self.resolution
         fx, fy, scale = self._plane()
-        u = (np.arange(w) + 0.5) / w - 0.5
-        v = (np.arange(h)[::-1] + 0.5) / h - 0.5  # row 0 is the top: j = H − 1 − row
+        if pixels is None:
+            col, row = np.meshgrid(np.arange(w), np.arange(h))
+        else:
+            row, col = np.divmod(np.asarray(pixels), w)
+        u = (col + 0.5) / w - 0.5
+        v = (h - 1 - row + 0.5) / h - 0.5  # row 0 is the top: j = H − 1 − row
         px = (u * fx + self.shift_x) * scale
         py = (v * fy + self.shift_y) * scale
-        px, py = np.meshgrid(px, py)
         if self.projection == "ORTHO":
             origins = np.stack([px, py, np.full_like(px, -self.clip_start)], axis=-1)
             dirs = np.zeros_like(origins)
@@ -217,11 +221,12 @@ class Camera:
             return origins, dirs
         dirs = np.stack([px, py, -np.ones_like(px)], axis=-1)
         origins = dirs * self.clip_start
-        dirs /= np.linalg.norm(dirs, axis=-1, keepdims=True)
+        dirs /= np.sqrt(px * px + py * py + 1.0)[..., None]
         return origins, dirs
 
-    def rays(self) -> tuple[np.ndarray, np.ndarray]:
-        """World ray origins (on the near clip plane) and unit directions, each (H, W, 3).
+    def rays(self, pixels=None) -> tuple[np.ndarray, np.ndarray]:
+        """World ray origins (on the near clip plane) and unit directions, each (H, W, 3);
+        or (N, 3) for the flat pixel indices ``pixels``.
 
         Row 0 is the top of the image.
 
@@ -229,7 +234,7 @@ class Camera:
         >>> np.round(d[1, 1], 6).tolist()
         [0.0, 0.0, -1.0]
         """
-        o, d = self.camera_rays()
+        o, d = self.camera_rays(pixels)
         rot = self.rotation()
         return o @ rot.T + np.asarray(self.position), d @ rot.T
 

@@ -46,7 +46,10 @@ value of the segment's opacity and premultiplied colour integrated with fine sub
 from __future__ import annotations
 
 import functools
+import mmap
+import multiprocessing
 import os
+import sys
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -64,7 +67,7 @@ _PREINT_SUB = 64  # sub-steps per segment when building the table
 
 def raycast(volume, tf, camera, step=None, background=(0.0, 0.0, 0.0), early_termination=0.99,
             preintegrated=False, clip_planes=(), clip_box=None, mode="emission_absorption",
-            light_direction=None, threads=None, tile=64, lut_size=4096,
+            light_direction=None, workers=None, tile=64, lut_size=4096,
             empty_space_skipping=True, lighting=(0.3, 0.7, 0.0, 32.0)) -> np.ndarray:
     """Render ``volume`` through ``tf`` seen by ``camera``: float32 (H, W, 4) linear RGBA.
 
@@ -79,9 +82,9 @@ def raycast(volume, tf, camera, step=None, background=(0.0, 0.0, 0.0), early_ter
     gradient of the interpolated field, l ``light_direction`` pointing towards the light,
     default a headlight), 'mip' (TF colour of the largest value on the ray, alpha 1 where
     the ray meets the box) or 'average' (TF colour of the length-weighted mean value).
-    ``threads`` (default: all cores) each render one batch, every n-th diagonal of the grid of
+    ``workers`` (default: all cores) each render one batch, every n-th diagonal of the grid of
     ``tile`` × ``tile`` pixel tiles; the image depends on neither. See the module docstring
-    for the integration rule.
+    for the integration rule and why the workers are processes.
 
     >>> import numpy as np, volplot
     >>> from volplot.camera import Camera
@@ -97,7 +100,7 @@ def raycast(volume, tf, camera, step=None, background=(0.0, 0.0, 0.0), early_ter
                        lut_size=lut_size, empty_space_skipping=empty_space_skipping,
                        lighting=lighting)
     return caster.render(camera, background=background, early_termination=early_termination,
-                         light_direction=light_direction, threads=threads, tile=tile)
+                         light_direction=light_direction, workers=workers, tile=tile)
 
 
 class Raycaster:
@@ -139,20 +142,20 @@ class Raycaster:
         self.lo, self.hi = _sample_range(data, self.background)
         self.lut_size = max(int(lut_size), 2)
         sigma, rgb, alpha = _tables(tf, self.lo, self.hi, self.lut_size, self.unit_distance)
-        self.sigma_lut, self.rgb_lut = _pairs(sigma), [_pairs(c) for c in rgb.T]
+        self.lut = _rows(sigma, *rgb.T)  # (4, n − 1): σ, r, g, b
         self.ramp = None
         ramp = getattr(tf, "gradient_ramp", None)
         if ramp is not None:
             gm = _pair_grid(_field(volume, "gradient_magnitude"))[0]
             self.ramp = (gm, np.asarray(ramp[0], float), np.asarray(ramp[1], float),
-                         _pairs(alpha))
+                         _rows(alpha))
         self.colour = None
         cf = getattr(tf, "color_field", None)
         if cf:
             cdata = _field(volume, cf)
             clo, chi = _sample_range(cdata)
             crgb = _tables(tf, clo, chi, self.lut_size, self.unit_distance)[1]
-            self.colour = (_pair_grid(cdata)[0], clo, chi, [_pairs(c) for c in crgb.T])
+            self.colour = (_pair_grid(cdata)[0], clo, chi, _rows(*crgb.T))
         self.clips = _clip_halfspaces(clip_planes, clip_box, self.origin, self.spacing)
         self.preintegrated = bool(preintegrated)
         if self.preintegrated:
@@ -206,7 +209,7 @@ class Raycaster:
 
     # ------------------------------------------------------------------ render
     def render(self, camera, background=(0.0, 0.0, 0.0), early_termination=0.99,
-               light_direction=None, threads=None, tile=64) -> np.ndarray:
+               light_direction=None, workers=None, tile=64) -> np.ndarray:
         """Render one camera; the arguments are those of :func:`raycast`."""
         if isinstance(background, str):
             if background != "transparent":
@@ -222,30 +225,25 @@ class Raycaster:
         if light_direction is not None:
             light = np.asarray(light_direction, float)
             light = light / np.linalg.norm(light)
-        origins, dirs = camera.rays()
-        h, w = origins.shape[:2]
-        tmax = (camera.clip_end - camera.clip_start) / np.maximum(dirs @ camera.forward, 1e-12)
-        image = np.zeros((4, h * w), np.float32)
+        w, h = camera.resolution
         tile = max(int(tile), 1)
-        # each thread renders one batch: the tiles on every n-th diagonal of the tile grid
+        # each worker renders one batch: the tiles on every n-th diagonal of the tile grid
         diagonal = (np.arange(h)[:, None] // tile + np.arange(w)[None, :] // tile).ravel()
-        n = max(min(int(threads or os.cpu_count() or 1), int(diagonal.max()) + 1), 1)
+        n = max(min(int(workers or os.cpu_count() or 1), int(diagonal.max()) + 1), 1)
         batches = [np.flatnonzero(diagonal % n == g) for g in range(n)]
-        # rays as (3, N) rows: long inner loops for every per-axis operation
-        origins, dirs = (np.ascontiguousarray(x.reshape(-1, 3).T) for x in (origins, dirs))
-        tmax = tmax.reshape(-1)
+        image = _shared_zeros((4, h * w)) if n > 1 and _FORK else np.zeros((4, h * w),
+                                                                            np.float32)
 
         def work(px):
-            o, d = origins.take(px, axis=1), dirs.take(px, axis=1)
-            rgb, a = self._tile(o, d, tmax[px], thr, light)
+            # rays as (3, N) rows: long inner loops for every per-axis operation
+            o, d = (np.ascontiguousarray(x.T) for x in camera.rays(px))
+            tmax = (camera.clip_end - camera.clip_start) / np.maximum(
+                np.asarray(camera.forward) @ d, 1e-12)
+            rgb, a = self._tile(o, d, tmax, thr, light)
             image[:3, px] = rgb + (1.0 - a) * bg[:, None]
             image[3, px] = a
 
-        if n == 1:
-            work(batches[0])
-        else:
-            with ThreadPoolExecutor(max_workers=n) as pool:
-                list(pool.map(work, batches))
+        _run(work, batches)
         return np.ascontiguousarray(image.T).reshape(h, w, 4)
 
     def _tile(self, o, d, tmax, thr, light):
@@ -275,8 +273,8 @@ class Raycaster:
     # ------------------------------------------------------------------ sampling
     def _sample(self, grid, q):
         """Trilinear value at padded index positions q (3, N), float32."""
-        i = q.astype(np.int32)  # truncation as np.modf (floor for q ≥ 0); q − i is exact
-        frac = q - i
+        i = q.astype(np.int32)  # truncation = floor for q ≥ 0; q − i is exact in float32
+        frac = q - i.astype(np.float32)  # (float32 − int32 would promote to float64)
         return _trilinear(grid, self.strides, i, frac), i, frac
 
     def _inside(self, q):
@@ -298,26 +296,25 @@ class Raycaster:
         """σ (after gradient ramp and clipping) and linear colour rows (shaded in 'lit'
         mode) at the samples."""
         j, f = self._lut(s, self.lo, self.hi)
-        sigma = _lerp_pair(self.sigma_lut, j, f)
+        rows = _lerp_rows(self.lut, j, f)
+        sigma, c = rows[0], rows[1:]
         if self.ramp is not None:
             gm, pos, val, alpha_lut = self.ramp
             g = np.interp(_trilinear(gm, self.strides, i, fr), pos, val).astype(np.float32)
-            a = np.clip(_lerp_pair(alpha_lut, j, f) * g, 0.0, ALPHA_MAX)
+            a = np.clip(_lerp_rows(alpha_lut, j, f)[0] * g, 0.0, ALPHA_MAX)
             sigma = (-np.log1p(-a.astype(float)) / self.unit_distance).astype(np.float32)
-        if self.clips:
-            sigma *= self._inside(q)
         if self.emission is not None:  # label maps: colour = Σ c_k σ_k [k] / Σ σ_k [k]
-            raw = _lerp_pair(self.sigma_lut, j, f)
+            raw = rows[0]
             inv = np.divide(1.0, raw, out=np.zeros_like(raw), where=raw > 0)
-            c = [_trilinear(e, self.strides, i, fr) * inv for e in self.emission]
-        elif self.colour is None:
-            c = [_lerp_pair(ch, j, f) for ch in self.rgb_lut]
-        else:
+            c = np.array([_trilinear(e, self.strides, i, fr) * inv for e in self.emission])
+        elif self.colour is not None:
             grid, clo, chi, lut = self.colour
             j, f = self._lut(_trilinear(grid, self.strides, i, fr), clo, chi)
-            c = [_lerp_pair(ch, j, f) for ch in lut]
+            c = _lerp_rows(lut, j, f)
+        if self.clips:
+            sigma = sigma * self._inside(q)
         if self.mode == "lit":
-            c = self._shade(q, np.asarray(c), view, lights)
+            c = self._shade(q, c, view, lights)
         return sigma, c
 
     def _shade(self, q, c, view, lights):
@@ -352,21 +349,21 @@ class Raycaster:
         steps = np.ceil((t1 - t0) / self.step - 1e-9).astype(np.int32)
         np.maximum(steps, 1, out=steps)
         h = (t1 - t0) / steps
-        # float32 start and step per ray; sample k is p0 + k·dp evaluated in float64
-        p0 = (oq + (t0 + 0.5 * h) * dq).astype(np.float32).astype(float)
-        dp = (h * dq).astype(np.float32).astype(float)
+        # float32 start and step per ray; sample k is p0 + k·dp in float32 (k is exact)
+        p0 = (oq + (t0 + 0.5 * h) * dq).astype(np.float32)
+        dp = (h * dq).astype(np.float32)
         hq = h.astype(np.float32)
         ids = np.arange(n_rays)
         k = np.zeros(n_rays, np.int32)
         with np.errstate(divide="ignore"):
-            inv = np.where(dp != 0, 1.0 / dp, 1e300)  # for skipping
+            inv = np.where(dp != 0, 1.0 / dp.astype(float), 1e300)  # for skipping
         skip = self.blocks is not None
         if skip:  # start in the first non-empty block; cull the rays that meet none
             k = self._enter(p0, dp, inv, steps)
             ids = np.flatnonzero(k < steps)
             k, steps, hq = k[ids], steps[ids], hq[ids]
             p0, dp, inv = (x.take(ids, axis=1) for x in (p0, dp, inv))
-        k, last = k.astype(float), (steps - 1).astype(float)  # float64: exact, no casts
+        k, last = k.astype(np.float32), (steps - 1).astype(np.float32)  # exact below 2**24
         mode = self.mode
         composite = mode not in ("mip", "average")
         color = np.zeros((3, len(ids)), np.float32)
@@ -388,8 +385,7 @@ class Raycaster:
                 wgt = acc - np.float32(1.0)
                 wgt *= a
                 wgt *= live
-                for ch, c in zip(color, emitted):
-                    ch += wgt * c
+                color += wgt * emitted
                 acc += wgt
                 live &= acc < thr
                 k += 1
@@ -462,7 +458,7 @@ class Raycaster:
             p0, dp, inv, q, b = (x.take(go, axis=1) for x in (p0, dp, inv, q, b))
             kk += self._exit_steps(q, b, r, inv)
             k[ids] = kk
-            q = np.minimum(kk, st - 1) * dp
+            q = np.minimum(kk, st - 1).astype(np.float32) * dp  # as _march computes it
             q += p0
         return k
 
@@ -532,6 +528,58 @@ class Raycaster:
 
 
 # ---------------------------------------------------------------------- helpers
+#: Forked worker processes share the caster's arrays copy-on-write (Linux only: macOS and
+#: Windows spawn fresh interpreters, which would have to copy the grid).
+_FORK = sys.platform.startswith("linux")
+
+
+def _shared_zeros(shape):
+    """float32 zeros in anonymous shared memory: forked workers write into it in place."""
+    size = int(np.prod(shape)) * 4
+    return np.frombuffer(mmap.mmap(-1, size), np.float32).reshape(shape)
+
+
+def _run(work, batches):
+    """``work(batch)`` for every batch, in parallel.
+
+    The caster makes hundreds of short numpy calls per step, and threads serialise on
+    the GIL at each of them (two threads run it no faster than one), so the batches run
+    in forked processes where possible (the first in this one), else on threads. A batch
+    whose process fails runs again here, which raises its error.
+    """
+    if len(batches) == 1:
+        work(batches[0])
+    elif not _FORK:
+        with ThreadPoolExecutor(max_workers=len(batches)) as pool:
+            list(pool.map(work, batches))
+    else:
+        ctx = multiprocessing.get_context("fork")
+        procs = [ctx.Process(target=_exit_code, args=(work, b), daemon=True)
+                 for b in batches[1:]]
+        try:
+            for p in procs:
+                p.start()
+            work(batches[0])
+            for p in procs:
+                p.join()
+        finally:
+            for p in procs:
+                if p.is_alive():
+                    p.terminate()
+                    p.join()
+        for p, batch in zip(procs, batches[1:]):
+            if p.exitcode != 0:
+                work(batch)
+
+
+def _exit_code(work, batch):
+    """A worker process's body: exit code 1, quietly, where ``work`` raises."""
+    try:
+        work(batch)
+    except BaseException:
+        sys.exit(1)
+
+
 def _pair_grid(data, background=0.0):
     """Grid padded with the background (1 layer low, 2 high), flattened as complex64
     pairs (v[k], v[k + 1])."""
@@ -573,21 +621,19 @@ def _trilinear(grid, strides, i, frac):
     return c3
 
 
-def _pairs(table):
-    t = np.asarray(table, np.float32)
-    out = np.zeros(len(t), np.complex64)
-    out.real = t
-    out.imag[:-1] = t[1:]
-    out.imag[-1] = t[-1]
-    return out
+def _rows(*quantities):
+    """A lookup table (C, n) float32 with one row per quantity."""
+    return np.ascontiguousarray(np.stack(quantities), np.float32)
 
 
-def _lerp_pair(table, j, f):
-    v = table.take(j, mode="clip")
-    r = v.real
-    out = v.imag - r
+def _lerp_rows(table, j, f):
+    """Each row of ``table`` linear between entries j and j + 1 (the last entry repeats):
+    (C, N)."""
+    lo = table.take(j, axis=1)
+    out = table.take(j + 1, axis=1, mode="clip")
+    out -= lo
     out *= f
-    out += r
+    out += lo
     return out
 
 

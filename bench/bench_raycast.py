@@ -8,7 +8,7 @@ far the images agree (mean absolute error in 8-bit units of the linear values).
 VTK is set up by ``volplot.vtk_peer`` (same padded field, unit distance, linear colours,
 camera and sample distance); its 8-bit output is compared with the caster's linear values.
 
-    .venv/bin/python bench/bench_raycast.py [--sizes 128 256] [--repeats 3] [--threads 2]
+    .venv/bin/python bench/bench_raycast.py [--sizes 128 256] [--repeats 3] [--workers 2]
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def main(argv=None):
     ap.add_argument("--sizes", type=int, nargs="+", default=[128, 256])
     ap.add_argument("--resolution", type=int, default=512)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--tile", type=int, default=128)
     args = ap.parse_args(argv)
     for n in args.sizes:
@@ -60,13 +60,13 @@ def main(argv=None):
         images = {}
         for _ in range(args.repeats):
             t = time.perf_counter()
-            images["volplot"] = caster.render(cam, threads=args.threads, tile=args.tile)
+            images["volplot"] = caster.render(cam, workers=args.workers, tile=args.tile)
             times["volplot"].append(time.perf_counter() - t)
             for m, pl in plotters.items():
                 dt, images[m] = pl.render()
                 times[m].append(dt)
-        print(f"\n{n}³ → {args.resolution}², step {step:.5f} (½ voxel), threads "
-              f"{args.threads}; caster set-up {setup:.3f} s (once per volume and TF)")
+        print(f"\n{n}³ → {args.resolution}², step {step:.5f} (½ voxel), workers "
+              f"{args.workers}; caster set-up {setup:.3f} s (once per volume and TF)")
         ours = np.clip(images["volplot"][..., :3], 0, 1) * 255
         best = min(times["volplot"])
         print(f"  volplot      {best:8.3f} s/frame")

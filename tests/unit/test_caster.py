@@ -211,11 +211,12 @@ def test_early_termination_changes_the_image_by_less_than_one_minus_threshold():
     assert not np.array_equal(full, raycast(vol, PAPER_TF, cam, early_termination=0.5))
 
 
-def test_empty_space_skipping_threads_and_tiles_give_identical_images():
+def test_empty_space_skipping_workers_and_tiles_give_identical_images():
     vol, cam = paper_volume(), paper_camera(40)
-    ref = raycast(vol, PAPER_TF, cam, empty_space_skipping=False, threads=1)
-    assert np.array_equal(ref, raycast(vol, PAPER_TF, cam, empty_space_skipping=True, threads=1))
-    assert np.array_equal(ref, raycast(vol, PAPER_TF, cam, threads=2, tile=16))
+    ref = raycast(vol, PAPER_TF, cam, empty_space_skipping=False, workers=1)
+    assert np.array_equal(ref, raycast(vol, PAPER_TF, cam, empty_space_skipping=True, workers=1))
+    for workers in (2, 3):
+        assert np.array_equal(ref, raycast(vol, PAPER_TF, cam, workers=workers, tile=16))
     rc = Raycaster(vol, PAPER_TF)
     reach, _ = rc.blocks
     assert 0 < np.count_nonzero(reach) < reach.size  # the test exercises skipping
@@ -283,3 +284,45 @@ def test_modes_and_two_dimensional_transfer_functions():
                   ortho_down_z(const, 4, 2.0), mode="average")
     # mean over the dilated path: 0.5 over 5 voxels plus two linear fall-offs (0.25 each)
     assert avg[2, 2, 0] == pytest.approx(0.5 * (5 + 1) / 7, rel=1e-5)
+
+
+@pytest.mark.parametrize("parallel", ["fork", "threads"])
+def test_a_failing_worker_raises_its_own_error(monkeypatch, parallel):
+    """The batch of a worker that fails runs again in the caller and raises there."""
+    from volplot import caster
+
+    monkeypatch.setattr(caster, "_FORK", parallel == "fork")
+    vol, cam = paper_volume(), paper_camera(40)
+    rc = Raycaster(vol, PAPER_TF)
+    calls = []
+
+    def broken(self, o, *args):
+        calls.append(o.shape[1])
+        raise ValueError("broken batch")
+
+    monkeypatch.setattr(Raycaster, "_tile", broken)
+    with pytest.raises(ValueError, match="broken batch"):
+        rc.render(cam, workers=2, tile=16)
+    assert calls  # raised in this process, not swallowed by a worker
+
+
+
+def test_a_batch_whose_worker_process_dies_is_rendered_by_the_caller(monkeypatch):
+    import os
+
+    from volplot import caster
+
+    if not caster._FORK:
+        pytest.skip("worker processes are forked on Linux only")
+    vol, cam = paper_volume(), paper_camera(40)
+    rc = Raycaster(vol, PAPER_TF)
+    ref = rc.render(cam, workers=1)
+    parent, tile = os.getpid(), Raycaster._tile
+
+    def dies_in_a_worker(self, *args):
+        if os.getpid() != parent:
+            os._exit(9)
+        return tile(self, *args)
+
+    monkeypatch.setattr(Raycaster, "_tile", dies_in_a_worker)
+    assert np.array_equal(ref, rc.render(cam, workers=2, tile=16))
