@@ -55,6 +55,12 @@ def _vec3(v, what: str) -> tuple[float, float, float]:
     return tuple(float(x) for x in a)
 
 
+def _rotate(v: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """``v @ rot.T`` for vectors (..., 3) without BLAS, whose idle threads spin on the CPU
+    that a caster worker process needs."""
+    return v[..., :1] * rot[:, 0] + v[..., 1:2] * rot[:, 1] + v[..., 2:] * rot[:, 2]
+
+
 def _unit(v, what: str) -> np.ndarray:
     a = np.asarray(v, float)
     n = float(np.linalg.norm(a))
@@ -236,7 +242,7 @@ class Camera:
         """
         o, d = self.camera_rays(pixels)
         rot = self.rotation()
-        return o @ rot.T + np.asarray(self.position), d @ rot.T
+        return _rotate(o, rot) + np.asarray(self.position), _rotate(d, rot)
 
     def project(self, points) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Project world points ``(..., 3)`` to ``(pixel_x, pixel_y_from_top, depth)``.

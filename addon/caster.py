@@ -237,8 +237,9 @@ class Raycaster:
         def work(px):
             # rays as (3, N) rows: long inner loops for every per-axis operation
             o, d = (np.ascontiguousarray(x.T) for x in camera.rays(px))
+            f = camera.forward
             tmax = (camera.clip_end - camera.clip_start) / np.maximum(
-                np.asarray(camera.forward) @ d, 1e-12)
+                f[0] * d[0] + f[1] * d[1] + f[2] * d[2], 1e-12)
             rgb, a = self._tile(o, d, tmax, thr, light)
             image[:3, px] = rgb + (1.0 - a) * bg[:, None]
             image[3, px] = a
