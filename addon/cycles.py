@@ -9,7 +9,6 @@
 
 from __future__ import annotations
 
-import os
 import shutil
 import tempfile
 import time
@@ -19,6 +18,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
+from .atomic import replacing
 from .errors import RenderError
 from .render_settings import RenderSettings
 from .scene import (
@@ -101,14 +101,8 @@ def _save(scene, settings: RenderSettings, path: Path) -> Path:
     depth = "32" if fmt == "OPEN_EXR" else ("16" if settings.color_depth == "16" else "8")
     _set_output(scene, fmt, depth)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        bpy.data.images["Render Result"].save_render(tmp, scene=scene)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with replacing(path) as tmp:
+        bpy.data.images["Render Result"].save_render(str(tmp), scene=scene)
     return path
 
 

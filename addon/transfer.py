@@ -26,12 +26,12 @@ import dataclasses
 import json
 import math
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from . import opacity as _opacity
+from .atomic import replacing
 from .colormaps import categorical_palette, get_colormap
 from .colorspace import linear_to_srgb, srgb_to_linear
 from .datastats import _finite, _percent, data_range, histogram
@@ -620,16 +620,10 @@ class TransferFunction:
         text = json.dumps(self.to_dict(), indent=1)
         if path is not None:
             path = Path(path)
-            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-            try:
-                with os.fdopen(fd, "w", encoding="utf-8") as f:
-                    f.write(text)
-                    f.flush()
-                    os.fsync(f.fileno())
-                os.replace(tmp, path)
-            except BaseException:
-                os.unlink(tmp)
-                raise
+            with replacing(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
+                f.write(text)
+                f.flush()
+                os.fsync(f.fileno())
         return text
 
     @classmethod

@@ -19,12 +19,12 @@ import importlib.util
 import json
 import os
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import replacing
 from .errors import VDBError
 from .version import __version__
 from .volume import Volume
@@ -151,14 +151,9 @@ def write_vdb(path, volume: Volume, tolerance: float = 0.0, overwrite: bool = Tr
     if not path.parent.is_dir():
         raise VDBError(f"{path.parent} is not a folder; create it first")
     grids = to_grids(volume, tolerance, shell)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".vdb.part", dir=path.parent)
-    os.close(fd)
-    try:
-        openvdb_module().write(tmp, grids=grids, metadata={"creator": f"volplot {__version__}"})
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with replacing(path) as tmp:
+        openvdb_module().write(str(tmp), grids=grids,
+                               metadata={"creator": f"volplot {__version__}"})
     n = int(np.prod(volume.shape))
     return WriteReport(path=path, file_bytes=path.stat().st_size, dense_bytes=4 * n * len(grids))
 

@@ -5,11 +5,13 @@
 Bare openvdb is copyFromArray + prune + write of the same float32 array; volplot is
 ``Volume.from_array(a).write_vdb(path)`` (NaN/range scan, metadata, atomic write). Times
 come from one process per size that alternates the two on the same array ``--repeat``
-times: the overhead is the median of the paired ratios (each volplot run against the bare
-run next to it), which two busy cores scatter far less than single fresh-process runs
-(±10 %). Memory comes from a fresh process per case, so its peak belongs to that case alone:
-the process's heap (RssAnon, sampled), which excludes the page cache a memmap reads
-through. The chunked case writes a float32 .npy memmap larger than the slab size.
+times, bare first in even runs and volplot first in odd ones. The overhead is given two
+ways: the median of the paired ratios (each volplot run against the bare run next to it),
+and the ratio of the best times (timeit's estimator: the runs least disturbed by the
+machine's other tenants). Memory comes from a fresh process per case, so its peak belongs
+to that case alone: the process's heap (RssAnon, sampled), which excludes the page cache a
+memmap reads through. The chunked case writes a float32 .npy memmap larger than the slab
+size.
 """
 
 from __future__ import annotations
@@ -98,7 +100,8 @@ def timing(n: int, folder: str, repeat: int) -> dict:
     a = paper_function(n)
     times = {"bare": [], "volplot": [], "scan": [], "grids": [], "bare_copy": []}
     for r in range(repeat):
-        for kind in ("bare", "volplot"):  # a new file each time: overwriting a file on ext4
+        order = ("bare", "volplot") if r % 2 == 0 else ("volplot", "bare")  # no order bias
+        for kind in order:  # a new file each time: overwriting a file on ext4
             path = Path(folder) / f"t-{kind}-{n}-{r}.vdb"  # costs a flush (auto_da_alloc)
             times[kind].append(write(kind, a, path))
             path.unlink()
@@ -142,7 +145,8 @@ def run(kind: str, n: int, folder: str, repeat: int = 1) -> dict:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", type=int, nargs="+", default=[128, 256, 512])
-    p.add_argument("--repeat", type=int, default=7, help="alternating timing runs per size")
+    p.add_argument("--repeat", type=int, default=15,
+                   help="alternating timing runs per size (at least 2**28 voxels' worth)")
     p.add_argument("--memmap-n", type=int, default=1024,
                    help="edge of the float32 memmap case (1024 → 4 GiB)")
     p.add_argument("--case", nargs=3, help=argparse.SUPPRESS)
@@ -154,18 +158,20 @@ def main() -> None:
         print(json.dumps(out))
         return
     with tempfile.TemporaryDirectory(dir=".") as folder:
-        print(f"{'n':>5} {'bare s':>8} {'volplot s':>10} {'overhead':>9} {'(range)':>16} "
+        print(f"{'n':>5} {'bare s':>8} {'volplot s':>10} {'best':>6} {'median':>7} {'(range)':>16} "
               f"{'array MiB':>10} {'bare mem+':>10} {'volplot mem+':>13} {'mem+/array':>11}")
         steps = []
         for n in args.sizes:
-            t = run("timing", n, folder, args.repeat)
+            # small grids write in milliseconds: more pairs, about 2**28 voxels per size
+            t = run("timing", n, folder, max(args.repeat, 2**28 // n**3))
             ratios = np.array(t["volplot"]) / np.array(t["bare"]) - 1
             mem = {kind: run(kind, n, folder) for kind in ("bare", "volplot")}
             vr, br = (mem[k]["anon_growth_mib"] for k in ("volplot", "bare"))
             arr = mem["volplot"]["array_mib"]
             spread = f"{100 * ratios.min():+.0f}…{100 * ratios.max():+.0f} %"
+            best = min(t["volplot"]) / min(t["bare"]) - 1
             print(f"{n:>5} {min(t['bare']):8.3f} {min(t['volplot']):10.3f} "
-                  f"{100 * np.median(ratios):8.1f}% {spread:>16} {arr:10.1f} "
+                  f"{100 * best:5.1f}% {100 * np.median(ratios):6.1f}% {spread:>16} {arr:10.1f} "
                   f"{br:10.1f} {vr:13.1f} {vr / arr:11.2f}")
             med = {k: float(np.median(v)) for k, v in t.items()}
             steps.append(f"{n:>5} {1e3 * med['scan']:9.1f} {1e3 * med['grids']:10.1f} "

@@ -1,0 +1,36 @@
+"""Atomic replacement: the target changes only on success and nothing is left behind."""
+
+import pytest
+
+from volplot.atomic import replacing
+
+
+def test_the_temporary_path_is_new_and_replaces_the_target(tmp_path):
+    target = tmp_path / "figure.png"
+    target.write_bytes(b"old")
+    with replacing(target) as tmp:
+        assert not tmp.exists()  # the writer creates it: no truncation of an existing file
+        assert tmp.parent.parent == tmp_path and tmp.name == target.name
+        tmp.write_bytes(b"new")
+        assert target.read_bytes() == b"old"
+    assert target.read_bytes() == b"new"
+    assert [p.name for p in tmp_path.iterdir()] == ["figure.png"]
+
+
+def test_a_failed_write_leaves_the_target_and_no_temporary_files(tmp_path):
+    target = tmp_path / "grid.vdb"
+    target.write_bytes(b"good")
+    with pytest.raises(OSError, match="disk full"), replacing(target) as tmp:
+        tmp.write_bytes(b"half")
+        raise OSError("disk full")
+    assert target.read_bytes() == b"good"
+    assert [p.name for p in tmp_path.iterdir()] == ["grid.vdb"]
+
+
+def test_a_writer_that_writes_nothing_fails_and_keeps_the_target(tmp_path):
+    target = tmp_path / "a.json"
+    target.write_text("{}")
+    with pytest.raises(FileNotFoundError), replacing(target):
+        pass
+    assert target.read_text() == "{}"
+    assert [p.name for p in tmp_path.iterdir()] == ["a.json"]
