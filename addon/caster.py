@@ -46,16 +46,14 @@ value of the segment's opacity and premultiplied colour integrated with fine sub
 from __future__ import annotations
 
 import functools
-import mmap
-import multiprocessing
 import os
-import sys
-from concurrent.futures import ThreadPoolExecutor
+import weakref
 
 import numpy as np
 
 from .errors import VolplotError
 from .transfer import ALPHA_MAX
+from .workers import Workers
 
 MODES = ("emission_absorption", "lit", "mip", "average")
 _SHIFT = 1  # log2 of the edge of an empty-space-skipping block, in cells
@@ -95,12 +93,12 @@ def raycast(volume, tf, camera, step=None, background=(0.0, 0.0, 0.0), early_ter
     >>> float(img[4, 4, 3]) > 0.9
     True
     """
-    caster = Raycaster(volume, tf, step=step, preintegrated=preintegrated,
-                       clip_planes=clip_planes, clip_box=clip_box, mode=mode,
-                       lut_size=lut_size, empty_space_skipping=empty_space_skipping,
-                       lighting=lighting)
-    return caster.render(camera, background=background, early_termination=early_termination,
-                         light_direction=light_direction, workers=workers, tile=tile)
+    with Raycaster(volume, tf, step=step, preintegrated=preintegrated,
+                   clip_planes=clip_planes, clip_box=clip_box, mode=mode, lut_size=lut_size,
+                   empty_space_skipping=empty_space_skipping, lighting=lighting) as caster:
+        return caster.render(camera, background=background,
+                             early_termination=early_termination,
+                             light_direction=light_direction, workers=workers, tile=tile)
 
 
 class Raycaster:
@@ -168,6 +166,7 @@ class Raycaster:
         skip = (empty_space_skipping and mode in ("emission_absorption", "lit")
                 and not self.preintegrated)
         self.blocks = self._block_grid(data, sigma) if skip else None
+        self._pool = self._finalizer = None
 
     # ------------------------------------------------------------------ set-up
     def _block_grid(self, data, sigma):
@@ -231,21 +230,47 @@ class Raycaster:
         diagonal = (np.arange(h)[:, None] // tile + np.arange(w)[None, :] // tile).ravel()
         n = max(min(int(workers or os.cpu_count() or 1), int(diagonal.max()) + 1), 1)
         batches = [np.flatnonzero(diagonal % n == g) for g in range(n)]
-        image = _shared_zeros((4, h * w)) if n > 1 and _FORK else np.zeros((4, h * w),
-                                                                            np.float32)
-
-        def work(px):
-            # rays as (3, N) rows: long inner loops for every per-axis operation
-            o, d = (np.ascontiguousarray(x.T) for x in camera.rays(px))
-            f = camera.forward
-            tmax = (camera.clip_end - camera.clip_start) / np.maximum(
-                f[0] * d[0] + f[1] * d[1] + f[2] * d[2], 1e-12)
-            rgb, a = self._tile(o, d, tmax, thr, light)
-            image[:3, px] = rgb + (1.0 - a) * bg[:, None]
-            image[3, px] = a
-
-        _run(work, batches)
+        rows = self._workers(n).map(self._batch, [(px, camera, bg, thr, light)
+                                                  for px in batches])
+        image = np.empty((4, h * w), np.float32)
+        for px, rgba in zip(batches, rows):
+            image[:, px] = rgba
         return np.ascontiguousarray(image.T).reshape(h, w, 4)
+
+    def close(self) -> None:
+        """Stop this caster's worker processes (also done when it is garbage-collected)."""
+        if self._finalizer is not None:
+            self._finalizer()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def _workers(self, n):
+        """The worker processes for ``n`` batches, forked at the first render that needs
+        them and kept (they see this caster's state, which does not change)."""
+        pool = self._pool
+        if pool is None or pool.size != n or not pool.alive:
+            self.close()
+            self._pool = pool = Workers(self._batch, n)
+            self._finalizer = weakref.finalize(self, pool.close)
+        return pool
+
+    def _batch(self, task):
+        """RGBA rows (4, N) of the pixels ``px`` (flat indices) of one render."""
+        px, camera, bg, thr, light = task
+        # rays as (3, N) rows: long inner loops for every per-axis operation
+        o, d = (np.ascontiguousarray(x.T) for x in camera.rays(px))
+        f = camera.forward
+        tmax = (camera.clip_end - camera.clip_start) / np.maximum(
+            f[0] * d[0] + f[1] * d[1] + f[2] * d[2], 1e-12)
+        rgb, a = self._tile(o, d, tmax, thr, light)
+        out = np.empty((4, len(px)), np.float32)
+        out[:3] = rgb + (1.0 - a) * bg[:, None]
+        out[3] = a
+        return out
 
     def _tile(self, o, d, tmax, thr, light):
         """Composite the rays ``o + t·d`` (world, unit d, both (3, N)): returns rgb (3, N),
@@ -529,58 +554,6 @@ class Raycaster:
 
 
 # ---------------------------------------------------------------------- helpers
-#: Forked worker processes share the caster's arrays copy-on-write (Linux only: macOS and
-#: Windows spawn fresh interpreters, which would have to copy the grid).
-_FORK = sys.platform.startswith("linux")
-
-
-def _shared_zeros(shape):
-    """float32 zeros in anonymous shared memory: forked workers write into it in place."""
-    size = int(np.prod(shape)) * 4
-    return np.frombuffer(mmap.mmap(-1, size), np.float32).reshape(shape)
-
-
-def _run(work, batches):
-    """``work(batch)`` for every batch, in parallel.
-
-    The caster makes hundreds of short numpy calls per step, and threads serialise on
-    the GIL at each of them (two threads run it no faster than one), so the batches run
-    in forked processes where possible (the first in this one), else on threads. A batch
-    whose process fails runs again here, which raises its error.
-    """
-    if len(batches) == 1:
-        work(batches[0])
-    elif not _FORK:
-        with ThreadPoolExecutor(max_workers=len(batches)) as pool:
-            list(pool.map(work, batches))
-    else:
-        ctx = multiprocessing.get_context("fork")
-        procs = [ctx.Process(target=_exit_code, args=(work, b), daemon=True)
-                 for b in batches[1:]]
-        try:
-            for p in procs:
-                p.start()
-            work(batches[0])
-            for p in procs:
-                p.join()
-        finally:
-            for p in procs:
-                if p.is_alive():
-                    p.terminate()
-                    p.join()
-        for p, batch in zip(procs, batches[1:]):
-            if p.exitcode != 0:
-                work(batch)
-
-
-def _exit_code(work, batch):
-    """A worker process's body: exit code 1, quietly, where ``work`` raises."""
-    try:
-        work(batch)
-    except BaseException:
-        sys.exit(1)
-
-
 def _pair_grid(data, background=0.0):
     """Grid padded with the background (1 layer low, 2 high), flattened as complex64
     pairs (v[k], v[k + 1])."""

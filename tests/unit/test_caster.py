@@ -286,14 +286,12 @@ def test_modes_and_two_dimensional_transfer_functions():
     assert avg[2, 2, 0] == pytest.approx(0.5 * (5 + 1) / 7, rel=1e-5)
 
 
-@pytest.mark.parametrize("parallel", ["fork", "threads"])
-def test_a_failing_worker_raises_its_own_error(monkeypatch, parallel):
-    """The batch of a worker that fails runs again in the caller and raises there."""
-    from volplot import caster
+@pytest.mark.parametrize("fork", [True, False])
+def test_a_failing_batch_raises_its_own_error_in_the_caller(monkeypatch, fork):
+    from volplot import workers
 
-    monkeypatch.setattr(caster, "_FORK", parallel == "fork")
+    monkeypatch.setattr(workers, "FORK", fork)
     vol, cam = paper_volume(), paper_camera(40)
-    rc = Raycaster(vol, PAPER_TF)
     calls = []
 
     def broken(self, o, *args):
@@ -301,28 +299,25 @@ def test_a_failing_worker_raises_its_own_error(monkeypatch, parallel):
         raise ValueError("broken batch")
 
     monkeypatch.setattr(Raycaster, "_tile", broken)
-    with pytest.raises(ValueError, match="broken batch"):
+    with Raycaster(vol, PAPER_TF) as rc, pytest.raises(ValueError, match="broken batch"):
         rc.render(cam, workers=2, tile=16)
     assert calls  # raised in this process, not swallowed by a worker
 
 
-
-def test_a_batch_whose_worker_process_dies_is_rendered_by_the_caller(monkeypatch):
+def test_workers_are_kept_between_renders_and_a_dead_one_is_replaced():
     import os
+    import signal
 
-    from volplot import caster
-
-    if not caster._FORK:
-        pytest.skip("worker processes are forked on Linux only")
     vol, cam = paper_volume(), paper_camera(40)
-    rc = Raycaster(vol, PAPER_TF)
-    ref = rc.render(cam, workers=1)
-    parent, tile = os.getpid(), Raycaster._tile
-
-    def dies_in_a_worker(self, *args):
-        if os.getpid() != parent:
-            os._exit(9)
-        return tile(self, *args)
-
-    monkeypatch.setattr(Raycaster, "_tile", dies_in_a_worker)
-    assert np.array_equal(ref, rc.render(cam, workers=2, tile=16))
+    with Raycaster(vol, PAPER_TF) as rc:
+        ref = rc.render(cam, workers=1)
+        assert np.array_equal(ref, rc.render(cam, workers=2, tile=16))
+        pool = rc._pool
+        assert np.array_equal(ref, rc.render(cam, workers=2, tile=16))
+        assert rc._pool is pool and pool.alive  # the same forked workers
+        os.kill(pool._pids[0], signal.SIGKILL)
+        assert np.array_equal(ref, rc.render(cam, workers=2, tile=16))  # redone here
+        assert not pool.alive
+        assert np.array_equal(ref, rc.render(cam, workers=2, tile=16))
+        assert rc._pool is not pool and rc._pool.alive
+    assert not rc._pool.alive  # closed with the caster

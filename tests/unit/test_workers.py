@@ -1,0 +1,67 @@
+"""Kept worker processes: results in order, errors raised in the caller, no zombies."""
+
+import os
+
+import pytest
+
+from volplot import workers
+from volplot.workers import Workers
+
+
+def where(task):
+    return task, os.getpid()
+
+
+def test_tasks_run_in_the_workers_and_come_back_in_order():
+    with Workers(where, 3) as pool:
+        first = pool.map(where, ["a", "b", "c"])
+        again = pool.map(where, ["d", "e"])
+    assert [t for t, _ in first] == ["a", "b", "c"]
+    pids = [p for _, p in first]
+    assert pids[0] == os.getpid() and len(set(pids)) == 3  # two forked workers
+    assert [p for _, p in again] == pids[:2]  # the same workers, kept
+
+
+def test_workers_see_the_state_of_the_moment_they_forked():
+    state = {"v": 1}
+    with Workers(lambda _: state["v"], 2) as pool:
+        state["v"] = 2
+        assert pool.map(lambda _: state["v"], [0, 0]) == [2, 1]
+
+
+def test_an_error_in_a_worker_is_raised_by_the_caller():
+    def fails_in_workers(task):
+        if os.getpid() != parent:
+            raise RuntimeError("worker only")
+        if task == "bad":
+            raise ValueError(f"bad task {task}")
+        return task
+
+    parent = os.getpid()
+    with Workers(fails_in_workers, 2) as pool:
+        assert pool.map(fails_in_workers, ["ok", "fine"]) == ["ok", "fine"]  # redone here
+        assert pool.alive  # a worker that raised is still usable
+        with pytest.raises(ValueError, match="bad task bad"):
+            pool.map(fails_in_workers, ["ok", "bad"])
+
+
+def test_close_reaps_the_workers():
+    pool = Workers(where, 3)
+    pids = list(pool._pids)
+    pool.close()
+    for pid in pids:
+        with pytest.raises(ChildProcessError):
+            os.waitpid(pid, os.WNOHANG)
+    assert pool.map(where, ["x"]) == [("x", os.getpid())]  # still works, in the caller
+
+
+def test_threads_where_the_platform_does_not_fork(monkeypatch):
+    monkeypatch.setattr(workers, "FORK", False)
+    with Workers(where, 2) as pool:
+        out = pool.map(where, ["a", "b"])
+    assert [t for t, _ in out] == ["a", "b"] and {p for _, p in out} == {os.getpid()}
+
+
+def test_more_tasks_than_workers_is_refused():
+    with Workers(where, 2) as pool, pytest.raises(ValueError, match="3 tasks for 2"):
+        pool.map(where, [1, 2, 3])
