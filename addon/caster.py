@@ -58,7 +58,7 @@ from .workers import Workers
 MODES = ("emission_absorption", "lit", "mip", "average")
 _SHIFT = 1  # log2 of the edge of an empty-space-skipping block, in cells
 _BLOCK = 1 << _SHIFT
-_MARGIN = 1e-3  # cells: skipped samples keep this far inside empty blocks
+_MARGIN = 1e-3  # cells: skipped samples keep at least this far inside empty blocks
 _PREINT_TABLE = 256  # pre-integration table size per axis
 _PREINT_SUB = 64  # sub-steps per segment when building the table
 
@@ -166,6 +166,9 @@ class Raycaster:
         skip = (empty_space_skipping and mode in ("emission_absorption", "lit")
                 and not self.preintegrated)
         self.blocks = self._block_grid(data, sigma) if skip else None
+        # skipped samples keep this far inside empty blocks: far above the float32 rounding
+        # of sample positions (a few ulps of the largest index)
+        self.margin = np.float32(max(_MARGIN, 16 * np.spacing(np.float32(self.n.max() + 3))))
         self._pool = self._finalizer = None
 
     # ------------------------------------------------------------------ set-up
@@ -382,7 +385,7 @@ class Raycaster:
         ids = np.arange(n_rays)
         k = np.zeros(n_rays, np.int32)
         with np.errstate(divide="ignore"):
-            inv = np.where(dp != 0, 1.0 / dp.astype(float), 1e300)  # for skipping
+            inv = np.where(dp != 0, 1.0 / dp, np.float32(1e30))  # for skipping
         skip = self.blocks is not None
         if skip:  # start in the first non-empty block; cull the rays that meet none
             k = self._enter(p0, dp, inv, steps)
@@ -462,11 +465,12 @@ class Raycaster:
     def _exit_steps(self, q, b, r, inv):
         """Steps from the samples q (3, N) in block b to the first sample past the cube of
         blocks within reach r > 0 of b, shrunk by a margin far above the rounding of q:
-        every sample skipped has σ = 0. inv: 1/step per axis (1e300 where the step is 0)."""
-        hi = (b + r) * _BLOCK - _MARGIN
-        t = np.where(inv > 0, hi, (b - r + 1) * _BLOCK + _MARGIN)
+        every sample skipped has σ = 0. inv: 1/step per axis (1e30 where the step is 0)."""
+        side = np.where(inv > 0, b + r, b - r + 1)  # the block face the ray leaves through
+        t = np.multiply(side, np.float32(_BLOCK), dtype=np.float32)
         t -= q
         t *= inv
+        t -= np.abs(inv) * self.margin  # the face, moved the margin back inside
         out = np.minimum(t[0], t[1], out=t[0])
         np.minimum(out, t[2], out=out)
         np.ceil(out, out=out)
