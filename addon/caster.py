@@ -229,16 +229,13 @@ class Raycaster:
             light = light / np.linalg.norm(light)
         w, h = camera.resolution
         tile = max(int(tile), 1)
-        # each worker renders one batch: the tiles on every n-th diagonal of the tile grid
-        diagonal = (np.arange(h)[:, None] // tile + np.arange(w)[None, :] // tile).ravel()
-        n = max(min(int(workers or os.cpu_count() or 1), int(diagonal.max()) + 1), 1)
-        batches = [np.flatnonzero(diagonal % n == g) for g in range(n)]
-        rows = self._workers(n).map(self._batch, [(px, camera, bg, thr, light)
-                                                  for px in batches])
-        image = np.empty((4, h * w), np.float32)
+        batches = _batches(h, w, tile, int(workers or os.cpu_count() or 1))
+        rows = self._workers(len(batches)).map(self._batch, [(px, camera, bg, thr, light)
+                                                             for px in batches])
+        image = np.empty((h * w, 4), np.float32)
         for px, rgba in zip(batches, rows):
-            image[:, px] = rgba
-        return np.ascontiguousarray(image.T).reshape(h, w, 4)
+            image[px] = rgba
+        return image.reshape(h, w, 4)
 
     def close(self) -> None:
         """Stop this caster's worker processes (also done when it is garbage-collected)."""
@@ -262,7 +259,7 @@ class Raycaster:
         return pool
 
     def _batch(self, task):
-        """RGBA rows (4, N) of the pixels ``px`` (flat indices) of one render."""
+        """RGBA (N, 4) of the pixels ``px`` (flat indices) of one render."""
         px, camera, bg, thr, light = task
         # rays as (3, N) rows: long inner loops for every per-axis operation
         o, d = (np.ascontiguousarray(x.T) for x in camera.rays(px))
@@ -270,9 +267,9 @@ class Raycaster:
         tmax = (camera.clip_end - camera.clip_start) / np.maximum(
             f[0] * d[0] + f[1] * d[1] + f[2] * d[2], 1e-12)
         rgb, a = self._tile(o, d, tmax, thr, light)
-        out = np.empty((4, len(px)), np.float32)
-        out[:3] = rgb + (1.0 - a) * bg[:, None]
-        out[3] = a
+        out = np.empty((len(px), 4), np.float32)
+        out[:, :3] = (rgb + (1.0 - a) * bg[:, None]).T
+        out[:, 3] = a
         return out
 
     def _tile(self, o, d, tmax, thr, light):
@@ -558,6 +555,18 @@ class Raycaster:
 
 
 # ---------------------------------------------------------------------- helpers
+@functools.lru_cache(maxsize=8)
+def _batches(h, w, tile, workers):
+    """Flat pixel indices of each worker's batch: the tiles on every n-th diagonal of the
+    grid of ``tile`` × ``tile`` tiles (n workers, at most one per diagonal)."""
+    diagonal = (np.arange(h)[:, None] // tile + np.arange(w)[None, :] // tile).ravel()
+    n = max(min(workers, int(diagonal.max()) + 1), 1)
+    out = tuple(np.flatnonzero(diagonal % n == g) for g in range(n))
+    for px in out:
+        px.flags.writeable = False  # cached: shared by every render of this size
+    return out
+
+
 def _pair_grid(data, background=0.0):
     """Grid padded with the background (1 layer low, 2 high), flattened as complex64
     pairs (v[k], v[k + 1])."""
