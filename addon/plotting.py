@@ -99,16 +99,16 @@ class Plot:
         tf, _, _ = read_material(self.object.data.materials[0])
         camera = read_camera(self.scene)
         setup = {k: options.pop(k) for k in _CASTER_SETUP if k in options}
-        caster = Raycaster(self.volume, tf.tabulated(), clip_planes=self.clip_planes,
-                           clip_box=self.clip_box, **setup)
         offsets = [(0.0, 0.0, 1.0)]
         if filtered:
             c = self.scene.cycles
             offsets = filter_offsets(c.pixel_filter_type, c.filter_width, filter_samples)
         image = None
-        for dx, dy, weight in offsets:
-            part = caster.render(camera.subpixel(dx, dy), background=background, **options)
-            image = part * weight if image is None else image + part * weight
+        with Raycaster(self.volume, tf.tabulated(), clip_planes=self.clip_planes,
+                       clip_box=self.clip_box, **setup) as caster:
+            for dx, dy, weight in offsets:
+                part = caster.render(camera.subpixel(dx, dy), background=background, **options)
+                image = part * weight if image is None else image + part * weight
         return image
 
     def check(self, background=(0.0, 0.0, 0.0), step_voxels: float = CHECK_STEP, **options):

@@ -1,0 +1,762 @@
+"""The numpy reference renderer: the emission–absorption integral that Cycles computes.
+
+Optical model (design.md): extinction ``σ(s) = −ln(1 − α(s)) / unit_distance`` per world
+unit, emission ``c(s)·σ(s)``, ``L = ∫ c σ T ds + T_total · background``, ``T = exp(−∫σ)``.
+
+Sampling. The field is the trilinear interpolation of the voxel-centre samples with the
+volume's ``background`` (the grid background, usually 0) outside the array, so it reaches
+the background one voxel beyond the last centre;
+each ray is clipped (slab test) to that dilated box and to the camera's clip range. The
+interval ``[t0, t1]`` is split into ``K = ceil((t1 − t0)/step)`` EQUAL steps of length
+``h = (t1 − t0)/K ≤ step`` and each step is sampled at its centre (midpoint rule: error
+O(h²), exact for a constant field), with ``α_step = 1 − exp(−σ(s)·h)``. Classification
+comes after interpolation (post-classification) from a lookup table of σ and linear colour
+with linear interpolation between ``lut_size`` entries spanning every value a sample can take
+(the data range and the background), built with ``tf.evaluate`` so the TF's own handling
+of values outside ``[vmin, vmax]`` is kept. Compositing is front to back (Eq. 6–7), all
+active rays of a batch advancing one step together (slice-based order); rays that leave
+the box or pass ``early_termination`` opacity are dropped from the working set.
+
+Empty-space skipping uses 2³ blocks of the padded grid, each with the value range of its
+cells' corners (so trilinear support is covered): a block is empty where its largest σ over
+that range is exactly 0, and each block keeps a lower bound on its Chebyshev distance to the
+nearest non-empty one (its reach). Each ray jumps over cubes of empty blocks to its first
+non-empty block (rays that meet none are culled) and again wherever a sample with σ = 0 lies
+in an empty block; the samples jumped over lie inside empty blocks by a margin far above the
+rounding of their positions, so the image is bit-identical to marching every step.
+
+Pre-integration (Engel et al. 2001) uses fixed steps of length ``step`` (the last one
+shorter), the value linear between the samples at both ends, and a table over (front, back)
+value of the segment's opacity and premultiplied colour integrated with fine sub-steps.
+
+>>> import numpy as np, volplot
+>>> from volplot.camera import Camera
+>>> v = volplot.Volume.from_array(np.ones((8, 8, 8)))
+>>> class TF:  # any object with evaluate(s) -> (rgb, alpha) and unit_distance
+...     unit_distance = 1.0
+...     def evaluate(self, s):
+...         s = np.asarray(s, float)
+...         return np.ones(s.shape + (3,)), np.clip(s, 0, 1) * 0.5
+>>> cam = Camera.frame(v.bounds, view="+x", resolution=(16, 16))
+>>> img = raycast(v, TF(), cam)
+>>> img.shape
+(16, 16, 4)
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import weakref
+
+import numpy as np
+
+from .errors import VolplotError
+from .transfer import ALPHA_MAX
+from .workers import Workers
+
+MODES = ("emission_absorption", "lit", "mip", "average")
+_SHIFT = 1  # log2 of the edge of an empty-space-skipping block, in cells
+_BLOCK = 1 << _SHIFT
+_MARGIN = 1e-3  # cells: skipped samples keep at least this far inside empty blocks
+_PREINT_TABLE = 256  # pre-integration table size per axis
+_PREINT_SUB = 64  # sub-steps per segment when building the table
+
+
+def raycast(volume, tf, camera, step=None, background=(0.0, 0.0, 0.0), early_termination=0.99,
+            preintegrated=False, clip_planes=(), clip_box=None, mode="emission_absorption",
+            light_direction=None, workers=None, tile=64, lut_size=4096,
+            empty_space_skipping=True, lighting=(0.3, 0.7, 0.0, 32.0)) -> np.ndarray:
+    """Render ``volume`` through ``tf`` seen by ``camera``: float32 (H, W, 4) linear RGBA.
+
+    Row 0 is the top of the image; alpha is 1 − transmittance; RGB is composited over
+    ``background`` (linear RGB; ``'transparent'`` means black, i.e. premultiplied RGB).
+    ``step`` defaults to half the smallest spacing. ``clip_planes`` is a sequence of
+    ``(point, normal)`` pairs in world coordinates keeping the side the normal points to
+    (``(x − point)·normal ≥ 0``); ``clip_box`` ``(min, max)`` keeps the inside; both multiply
+    σ at each sample point, as the Cycles material does. ``mode``: 'emission_absorption',
+    'lit' (colour × (ambient + diffuse·|n·l|) + specular·|n·h|^shininess with
+    ``lighting = (ambient, diffuse, specular, shininess)``, n the normalised central-difference
+    gradient of the interpolated field, l ``light_direction`` pointing towards the light,
+    default a headlight), 'mip' (TF colour of the largest value on the ray, alpha 1 where
+    the ray meets the box) or 'average' (TF colour of the length-weighted mean value).
+    ``workers`` (default: all cores) each render one batch, every n-th diagonal of the grid of
+    ``tile`` × ``tile`` pixel tiles; the image depends on neither. See the module docstring
+    for the integration rule and why the workers are processes.
+
+    >>> import numpy as np, volplot
+    >>> from volplot.camera import Camera
+    >>> tf = volplot.TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity=0.5,
+    ...                                           unit_distance=1.0)
+    >>> v = volplot.Volume.from_array(np.ones((4, 4, 4)))
+    >>> img = raycast(v, tf, Camera.frame(v.bounds, "+z", resolution=(8, 8)))
+    >>> float(img[4, 4, 3]) > 0.9
+    True
+    """
+    with Raycaster(volume, tf, step=step, preintegrated=preintegrated,
+                   clip_planes=clip_planes, clip_box=clip_box, mode=mode, lut_size=lut_size,
+                   empty_space_skipping=empty_space_skipping, lighting=lighting) as caster:
+        return caster.render(camera, background=background,
+                             early_termination=early_termination,
+                             light_direction=light_direction, workers=workers, tile=tile)
+
+
+class Raycaster:
+    """The precomputed state of :func:`raycast` (padded grid, tables, block grid).
+
+    Build it once to render many cameras of one volume and transfer function.
+
+    >>> import numpy as np, volplot
+    >>> from volplot.camera import turntable
+    >>> tf = volplot.TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity=0.5)
+    >>> v = volplot.Volume.from_array(np.ones((4, 4, 4)))
+    >>> rc = Raycaster(v, tf)
+    >>> frames = [rc.render(c) for c in turntable(v.bounds, 3, resolution=(8, 8))]
+    """
+
+    def __init__(self, volume, tf, step=None, preintegrated=False, clip_planes=(),
+                 clip_box=None, mode="emission_absorption", lut_size=4096,
+                 empty_space_skipping=True, lighting=(0.3, 0.7, 0.0, 32.0)):
+        if mode not in MODES:
+            raise VolplotError(f"mode {mode!r} is not one of {MODES}")
+        ud = getattr(tf, "unit_distance", None)
+        self.unit_distance = float(ud) if ud is not None else float(volume.default_unit_distance)
+        self.emission = None
+        if getattr(volume, "is_labels", False):
+            data, self.emission, tf = _label_fields(volume, tf, self.unit_distance)
+        else:
+            data = np.asarray(volume.array(), dtype=np.float32)
+        self.mode = mode
+        self.n = np.array(data.shape)
+        self.spacing = np.asarray(volume.spacing, float)
+        self.origin = np.asarray(volume.origin, float)
+        self.step = float(step) if step is not None else 0.5 * float(self.spacing.min())
+        if not self.step > 0:
+            raise VolplotError(f"step must be positive, got {step!r}")
+        self.tf = tf
+        self.lighting = tuple(float(x) for x in lighting)
+        self.background = 0.0 if self.emission else float(getattr(volume, "background", 0.0))
+        self.grid, self.strides = _pair_grid(data, self.background)
+        self.lo, self.hi = _sample_range(data, self.background)
+        self.lut_size = max(int(lut_size), 2)
+        sigma, rgb, alpha = _tables(tf, self.lo, self.hi, self.lut_size, self.unit_distance)
+        self.lut = _rows(sigma, *rgb.T)  # (4, n − 1): σ, r, g, b
+        self.ramp = None
+        ramp = getattr(tf, "gradient_ramp", None)
+        if ramp is not None:
+            gm = _pair_grid(_field(volume, "gradient_magnitude"))[0]
+            self.ramp = (gm, np.asarray(ramp[0], float), np.asarray(ramp[1], float),
+                         _rows(alpha))
+        self.colour = None
+        cf = getattr(tf, "color_field", None)
+        if cf:
+            cdata = _field(volume, cf)
+            clo, chi = _sample_range(cdata)
+            crgb = _tables(tf, clo, chi, self.lut_size, self.unit_distance)[1]
+            self.colour = (_pair_grid(cdata)[0], clo, chi, _rows(*crgb.T))
+        self.clips = _clip_halfspaces(clip_planes, clip_box, self.origin, self.spacing)
+        self.preintegrated = bool(preintegrated)
+        if self.preintegrated:
+            if (mode != "emission_absorption" or self.ramp is not None
+                    or self.colour is not None or self.emission is not None):
+                raise VolplotError("preintegrated=True supports mode='emission_absorption' "
+                                   "with a 1-D transfer function only; turn it off for 'lit', "
+                                   "'mip', 'average', gradient ramps and colour fields")
+            self.preint = _preintegrate(sigma, rgb, self.step)
+        skip = (empty_space_skipping and mode in ("emission_absorption", "lit")
+                and not self.preintegrated)
+        self.blocks = self._block_grid(data, sigma) if skip else None
+        # skipped samples keep this far inside empty blocks: far above the float32 rounding
+        # of sample positions (a few ulps of the largest index)
+        self.margin = np.float32(max(_MARGIN, 16 * np.spacing(np.float32(self.n.max() + 3))))
+        self._pool = self._finalizer = None
+
+    # ------------------------------------------------------------------ set-up
+    def _block_grid(self, data, sigma):
+        """Per block of padded cells: a lower bound on its Chebyshev distance in blocks to
+        the nearest block where σ can be non-zero (0 for those), and the block strides."""
+        nb = -(-(self.n + 2) // _BLOCK)
+        full = np.full(tuple(nb * _BLOCK + 1), self.background, np.float32)
+        full[1:self.n[0] + 1, 1:self.n[1] + 1, 1:self.n[2] + 1] = data
+        # block b owns cells [bB, bB + B) whose trilinear corners are [bB, bB + B]
+        bmin = bmax = full
+        for axis in range(3):
+            cut = [np.s_[:]] * 3
+            parts = []
+            for o in range(_BLOCK + 1):
+                cut[axis] = np.s_[o:o + nb[axis] * _BLOCK:_BLOCK]
+                parts.append(tuple(cut))
+            bmin = functools.reduce(np.minimum, [bmin[c] for c in parts])
+            bmax = functools.reduce(np.maximum, [bmax[c] for c in parts])
+        n = len(sigma)
+        scale = (n - 1) / (self.hi - self.lo) if self.hi > self.lo else 0.0
+        j0 = np.clip(np.floor((bmin - self.lo) * scale).astype(np.int64) - 1, 0, n - 1)
+        j1 = np.clip(np.floor((bmax - self.lo) * scale).astype(np.int64) + 2, 0, n - 1)
+        nonzero = np.concatenate([[0], np.cumsum(sigma > 0)])
+        near = (nonzero[j1 + 1] - nonzero[j0]) > 0  # then: within `radius` of such a block
+        reach = np.full(near.shape, 0 if near.any() else 255, np.uint8)
+        radius = 0
+        while near.any() and not near.all() and radius < 254:
+            reach[~near] = radius + 1
+            shift = min(1 if radius < 16 else radius // 2, 254 - radius)  # exact up to 16
+            for axis in range(3):  # grow the cubes around the blocks by `shift`
+                grown = near.copy()
+                a, b = [np.s_[:]] * 3, [np.s_[:]] * 3
+                a[axis], b[axis] = np.s_[shift:], np.s_[:-shift]
+                grown[tuple(a)] |= near[tuple(b)]
+                grown[tuple(b)] |= near[tuple(a)]
+                near = grown
+            radius += shift
+        return reach.ravel(), (int(nb[1]) * int(nb[2]), int(nb[2]))
+
+    # ------------------------------------------------------------------ render
+    def render(self, camera, background=(0.0, 0.0, 0.0), early_termination=0.99,
+               light_direction=None, workers=None, tile=64) -> np.ndarray:
+        """Render one camera; the arguments are those of :func:`raycast`."""
+        if isinstance(background, str):
+            if background != "transparent":
+                raise VolplotError(f"background {background!r}: give linear RGB or "
+                                   "'transparent'")
+            bg = np.zeros(3)
+        else:
+            bg = np.broadcast_to(np.asarray(background, float), (3,))
+        thr = 1.0 if early_termination is None else float(early_termination)
+        if not 0 < thr <= 1:
+            raise VolplotError(f"early_termination {early_termination!r} must be in (0, 1]")
+        light = None
+        if light_direction is not None:
+            light = np.asarray(light_direction, float)
+            light = light / np.linalg.norm(light)
+        w, h = camera.resolution
+        tile = max(int(tile), 1)
+        batches = _batches(h, w, tile, int(workers or os.cpu_count() or 1))
+        rows = self._workers(len(batches)).map(self._batch, [(px, camera, bg, thr, light)
+                                                             for px in batches])
+        image = np.empty((h * w, 4), np.float32)
+        for px, rgba in zip(batches, rows):
+            image[px] = rgba
+        return image.reshape(h, w, 4)
+
+    def close(self) -> None:
+        """Stop this caster's worker processes (also done when it is garbage-collected)."""
+        if self._finalizer is not None:
+            self._finalizer()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def _workers(self, n):
+        """The worker processes for ``n`` batches, forked at the first render that needs
+        them and kept (they see this caster's state, which does not change)."""
+        pool = self._pool
+        if pool is None or pool.size != n or not pool.alive:
+            self.close()
+            self._pool = pool = Workers(self._batch, n)
+            self._finalizer = weakref.finalize(self, pool.close)
+        return pool
+
+    def _batch(self, task):
+        """RGBA (N, 4) of the pixels ``px`` (flat indices) of one render."""
+        px, camera, bg, thr, light = task
+        # rays as (3, N) rows: long inner loops for every per-axis operation
+        o, d = (np.ascontiguousarray(x.T) for x in camera.rays(px))
+        f = camera.forward
+        tmax = (camera.clip_end - camera.clip_start) / np.maximum(
+            f[0] * d[0] + f[1] * d[1] + f[2] * d[2], 1e-12)
+        rgb, a = self._tile(o, d, tmax, thr, light)
+        out = np.empty((len(px), 4), np.float32)
+        out[:, :3] = (rgb + (1.0 - a) * bg[:, None]).T
+        out[:, 3] = a
+        return out
+
+    def _tile(self, o, d, tmax, thr, light):
+        """Composite the rays ``o + t·d`` (world, unit d, both (3, N)): returns rgb (3, N),
+        alpha (N,)."""
+        rgb = np.zeros((3, o.shape[1]), np.float32)
+        alpha = np.zeros(o.shape[1], np.float32)
+        oq = (o - self.origin[:, None]) / self.spacing[:, None] + 1.0  # padded index space
+        dq = d / self.spacing[:, None]
+        t0, t1 = _slab(oq, dq, self.n + 1.0)
+        t0 = np.maximum(t0, 0.0)
+        t1 = np.minimum(t1, tmax)
+        hit = np.flatnonzero(t1 > t0)
+        if hit.size == 0:
+            return rgb, alpha
+        oq, dq, d = (x.take(hit, axis=1) for x in (oq, dq, d))
+        t0, t1 = t0[hit], t1[hit]
+        lights = -d if light is None else np.broadcast_to(light[:, None], d.shape)
+        if self.preintegrated:
+            c, a = self._march_preint(oq, dq, t0, t1, thr)
+        else:
+            c, a = self._march(oq, dq, t0, t1, thr, -d, lights)
+        rgb[:, hit] = c
+        alpha[hit] = a
+        return rgb, alpha
+
+    # ------------------------------------------------------------------ sampling
+    def _sample(self, grid, q):
+        """Trilinear value at padded index positions q (3, N), float32."""
+        i = q.astype(np.int32)  # truncation = floor for q ≥ 0; q − i is exact in float32
+        frac = q - i.astype(np.float32)  # (float32 − int32 would promote to float64)
+        return _trilinear(grid, self.strides, i, frac), i, frac
+
+    def _inside(self, q):
+        inside = None
+        for a, b in self.clips:
+            t = a[0] * q[0] + a[1] * q[1] + a[2] * q[2] + b >= 0
+            inside = t if inside is None else inside & t
+        return inside
+
+    def _lut(self, s, lo, hi):
+        n = self.lut_size
+        t = (s - np.float32(lo)) * np.float32((n - 2) / (hi - lo) if hi > lo else 0.0)
+        np.minimum(np.maximum(t, 0.0, out=t), n - 2.0, out=t)
+        j = t.astype(np.int32)
+        t -= j.astype(np.float32)
+        return j, t
+
+    def _classify(self, q, i, fr, s, view, lights):
+        """σ (after gradient ramp and clipping) and linear colour rows (shaded in 'lit'
+        mode) at the samples."""
+        j, f = self._lut(s, self.lo, self.hi)
+        rows = _lerp_rows(self.lut, j, f)
+        sigma, c = rows[0], rows[1:]
+        if self.ramp is not None:
+            gm, pos, val, alpha_lut = self.ramp
+            g = np.interp(_trilinear(gm, self.strides, i, fr), pos, val).astype(np.float32)
+            a = np.clip(_lerp_rows(alpha_lut, j, f)[0] * g, 0.0, ALPHA_MAX)
+            sigma = (-np.log1p(-a.astype(float)) / self.unit_distance).astype(np.float32)
+        if self.emission is not None:  # label maps: colour = Σ c_k σ_k [k] / Σ σ_k [k]
+            raw = rows[0]
+            inv = np.divide(1.0, raw, out=np.zeros_like(raw), where=raw > 0)
+            c = np.array([_trilinear(e, self.strides, i, fr) * inv for e in self.emission])
+        elif self.colour is not None:
+            grid, clo, chi, lut = self.colour
+            j, f = self._lut(_trilinear(grid, self.strides, i, fr), clo, chi)
+            c = _lerp_rows(lut, j, f)
+        if self.clips:
+            sigma = sigma * self._inside(q)
+        if self.mode == "lit":
+            c = self._shade(q, c, view, lights)
+        return sigma, c
+
+    def _shade(self, q, c, view, lights):
+        ka, kd, ks, shininess = self.lighting
+        top = self.n[:, None] + 1.0
+        grad = np.empty_like(q)
+        for axis in range(3):
+            e = np.zeros((3, 1), np.float32)
+            e[axis] = 1.0
+            plus = self._sample(self.grid, np.clip(q + e, 0.0, top))[0]
+            minus = self._sample(self.grid, np.clip(q - e, 0.0, top))[0]
+            grad[axis] = (plus - minus) / np.float32(2.0 * self.spacing[axis])
+        norm = np.sqrt((grad * grad).sum(0))
+        flat = norm <= 1e-30
+        nrm = grad / np.where(flat, 1.0, norm)
+        ndl = np.abs((nrm * lights).sum(0))
+        ndl[flat] = 1.0
+        shade = ka + kd * ndl
+        out = c * shade.astype(np.float32)
+        if ks:
+            half = lights + view
+            half /= np.linalg.norm(half, axis=0, keepdims=True)
+            ndh = np.abs((nrm * half).sum(0))
+            ndh[flat] = 1.0
+            out += np.float32(ks) * (ndh ** shininess).astype(np.float32)
+        return out
+
+    # ------------------------------------------------------------------ marching
+    def _march(self, oq, dq, t0, t1, thr, view, lights):
+        """Midpoint rule with K equal steps per ray, slice-based, with compaction."""
+        n_rays = len(t0)
+        steps = np.ceil((t1 - t0) / self.step - 1e-9).astype(np.int32)
+        np.maximum(steps, 1, out=steps)
+        h = (t1 - t0) / steps
+        # float32 start and step per ray; sample k is p0 + k·dp in float32 (k is exact)
+        p0 = (oq + (t0 + 0.5 * h) * dq).astype(np.float32)
+        dp = (h * dq).astype(np.float32)
+        hq = h.astype(np.float32)
+        ids = np.arange(n_rays)
+        k = np.zeros(n_rays, np.int32)
+        with np.errstate(divide="ignore"):
+            inv = np.where(dp != 0, 1.0 / dp, np.float32(1e30))  # for skipping
+        skip = self.blocks is not None
+        if skip:  # start in the first non-empty block; cull the rays that meet none
+            k = self._enter(p0, dp, inv, steps)
+            ids = np.flatnonzero(k < steps)
+            k, steps, hq = k[ids], steps[ids], hq[ids]
+            p0, dp, inv = (x.take(ids, axis=1) for x in (p0, dp, inv))
+        k, last = k.astype(np.float32), (steps - 1).astype(np.float32)  # exact below 2**24
+        mode = self.mode
+        composite = mode not in ("mip", "average")
+        color = np.zeros((3, len(ids)), np.float32)
+        acc = np.full(len(ids), -np.inf if mode == "mip" else 0.0, np.float32)
+        weight = np.zeros(len(ids), np.float32)  # 'average': sampled length
+        out_c = np.zeros((3, n_rays), np.float32)
+        out_a = np.zeros(n_rays, np.float32)
+        live = np.ones(len(ids), bool)  # a ray stays stopped until the next compaction
+        since = 0
+        while len(ids):
+            q = np.minimum(k, last) * dp  # finished rays sample their last point, masked
+            q += p0
+            s, i, fr = self._sample(self.grid, q)
+            if composite:
+                vl = (view[:, ids], lights[:, ids]) if mode == "lit" else (None, None)
+                sigma, emitted = self._classify(q, i, fr, s, *vl)
+                a = np.multiply(sigma, -hq)
+                np.expm1(a, out=a)  # −α
+                wgt = acc - np.float32(1.0)
+                wgt *= a
+                wgt *= live
+                color += wgt * emitted
+                acc += wgt
+                live &= acc < thr
+                k += 1
+                if skip:  # σ = 0 here: maybe the start of empty space
+                    e = np.flatnonzero(a == 0)
+                    b = i.take(e, axis=1) >> _SHIFT
+                    r = self._reach(b)
+                    go = np.flatnonzero(r)
+                    if go.size:
+                        e = e[go]
+                        k[e] += self._exit_steps(q.take(e, axis=1), b.take(go, axis=1), r[go],
+                                                 inv.take(e, axis=1)) - 1
+            else:
+                ok = live if not self.clips else live & self._inside(q)
+                if mode == "mip":
+                    np.maximum(acc, np.where(ok, s, -np.inf), out=acc)
+                else:
+                    acc += np.where(ok, s * hq, 0.0)
+                    weight += np.where(ok, hq, 0.0)
+                k += 1
+            live &= k <= last
+            since += 1
+            n_live = int(np.count_nonzero(live))
+            if n_live < len(ids) and (8 * n_live <= 7 * len(ids) or since >= 8 or not n_live):
+                gone = np.flatnonzero(~live)
+                out_c[:, ids[gone]] = color.take(gone, axis=1)
+                out_a[ids[gone]] = acc[gone]
+                if mode == "average":
+                    w = weight[gone]
+                    out_a[ids[gone]] = np.where(w > 0, acc[gone] / np.maximum(w, 1e-30), -np.inf)
+                keep = np.flatnonzero(live)
+                ids, k, last, hq, acc, weight = (x[keep] for x in (ids, k, last, hq, acc, weight))
+                p0, dp, inv, color = (x.take(keep, axis=1) for x in (p0, dp, inv, color))
+                live = np.ones(len(ids), bool)
+                since = 0
+        if not composite:
+            return self._project_value(out_a)
+        return out_c, out_a
+
+    def _reach(self, b):
+        """Reach of the blocks at block coordinates b (3, N)."""
+        reach, (bx, by) = self.blocks
+        idx = b[0] * bx
+        idx += b[1] * by
+        idx += b[2]
+        return reach.take(idx)
+
+    def _exit_steps(self, q, b, r, inv):
+        """Steps from the samples q (3, N) in block b to the first sample past the cube of
+        blocks within reach r > 0 of b, shrunk by a margin far above the rounding of q:
+        every sample skipped has σ = 0. inv: 1/step per axis (1e30 where the step is 0)."""
+        side = np.where(inv > 0, b + r, b - r + 1)  # the block face the ray leaves through
+        t = np.multiply(side, np.float32(_BLOCK), dtype=np.float32)
+        t -= q
+        t *= inv
+        t -= np.abs(inv) * self.margin  # the face, moved the margin back inside
+        out = np.minimum(t[0], t[1], out=t[0])
+        np.minimum(out, t[2], out=out)
+        np.ceil(out, out=out)
+        return np.clip(out, 1, 2**30, out=out).astype(np.int32)
+
+    def _enter(self, p0, dp, inv, steps):
+        """First sample of each ray in a block where σ can be non-zero (≥ steps: none)."""
+        k = np.zeros(len(steps), np.int32)
+        ids, kk, st, q = np.arange(len(steps)), k, steps, p0
+        while ids.size:  # the rays not yet known to be in a non-empty block or past the end
+            b = q.astype(np.int32) >> _SHIFT
+            r = self._reach(b)
+            go = np.flatnonzero((r > 0) & (kk < st))
+            ids, kk, st, r = ids[go], kk[go], st[go], r[go]
+            p0, dp, inv, q, b = (x.take(go, axis=1) for x in (p0, dp, inv, q, b))
+            kk += self._exit_steps(q, b, r, inv)
+            k[ids] = kk
+            q = np.minimum(kk, st - 1).astype(np.float32) * dp  # as _march computes it
+            q += p0
+        return k
+
+    def _project_value(self, values):
+        hit = np.isfinite(values)
+        rgb = np.zeros((3, len(values)), np.float32)
+        if hit.any():
+            c = np.asarray(self.tf.evaluate(values[hit].astype(float))[0], float)
+            rgb[:, hit] = np.broadcast_to(c, (int(hit.sum()), 3)).T
+        return rgb, hit.astype(np.float32)
+
+    def _march_preint(self, oq, dq, t0, t1, thr):
+        """Fixed steps of length ``step`` (the last shorter), table lookup per segment."""
+        (tab_a, tab_c), lo, hi = self.preint, self.lo, self.hi
+        n_rays = len(t0)
+        length = t1 - t0
+        steps = np.maximum(np.ceil(length / self.step - 1e-9).astype(np.int32), 1)
+        last = (length - (steps - 1) * self.step).astype(np.float32)
+        base = (oq + t0 * dq).astype(np.float32)
+        dp = (self.step * dq).astype(np.float32)
+        end = (oq + t1 * dq).astype(np.float32)
+        ids = np.arange(n_rays)
+        k = np.zeros(n_rays, np.int32)
+        color = np.zeros((3, n_rays), np.float32)
+        acc = np.zeros(n_rays, np.float32)
+        out_c = np.zeros((3, n_rays), np.float32)
+        out_a = np.zeros(n_rays, np.float32)
+        p = _PREINT_TABLE
+        scale = np.float32((p - 1) / (hi - lo) if hi > lo else 0.0)
+        front = self._sample(self.grid, base)[0]
+        while len(ids):
+            is_last = k >= steps - 1
+            qb = np.where(is_last, end, base + (k + 1) * dp)
+            back = self._sample(self.grid, qb)[0]
+            x = np.clip((front - np.float32(lo)) * scale, 0, p - 1.0001)
+            y = np.clip((back - np.float32(lo)) * scale, 0, p - 1.0001)
+            ix, iy = x.astype(np.int32), y.astype(np.int32)
+            fx, fy = x - ix.astype(np.float32), y - iy.astype(np.float32)
+            cell = ix * p + iy
+            a = _bilinear(tab_a, cell, p, fx, fy)
+            c = np.stack([_bilinear(t, cell, p, fx, fy) for t in tab_c])
+            if is_last.any():  # a shorter last segment: the same profile, scaled length
+                r = last / np.float32(self.step)
+                short = np.where(is_last, 1.0 - (1.0 - a) ** r, a)
+                c *= np.where(a > 0, short / np.maximum(a, 1e-30), r)
+                a = short
+            if self.clips:
+                inside = self._inside(0.5 * (qb + base + k * dp))
+                a = a * inside
+                c *= inside
+            wgt = 1.0 - acc
+            color += wgt * c
+            acc += wgt * a
+            k += 1
+            live = (k < steps) & (acc < thr)
+            front = back
+            if not live.all():
+                gone = ~live
+                out_c[:, ids[gone]] = color[:, gone]
+                out_a[ids[gone]] = acc[gone]
+                keep = np.flatnonzero(live)
+                ids, k, steps, last, front = ids[keep], k[keep], steps[keep], last[keep], \
+                    front[keep]
+                base, dp, end = base[:, keep], dp[:, keep], end[:, keep]
+                color, acc = color[:, keep], acc[keep]
+        return out_c, out_a
+
+
+# ---------------------------------------------------------------------- helpers
+@functools.lru_cache(maxsize=8)
+def _batches(h, w, tile, workers):
+    """Flat pixel indices of each worker's batch: the tiles on every n-th diagonal of the
+    grid of ``tile`` × ``tile`` tiles (n workers, at most one per diagonal)."""
+    diagonal = (np.arange(h)[:, None] // tile + np.arange(w)[None, :] // tile).ravel()
+    n = max(min(workers, int(diagonal.max()) + 1), 1)
+    out = tuple(np.flatnonzero(diagonal % n == g) for g in range(n))
+    for px in out:
+        px.flags.writeable = False  # cached: shared by every render of this size
+    return out
+
+
+def _pair_grid(data, background=0.0):
+    """Grid padded with the background (1 layer low, 2 high), flattened as complex64
+    pairs (v[k], v[k + 1])."""
+    n = np.array(data.shape)
+    padded = np.full(tuple(n + 3), background, np.float32)
+    padded[1:n[0] + 1, 1:n[1] + 1, 1:n[2] + 1] = data
+    flat = padded.ravel()
+    pairs = np.zeros(flat.size, np.complex64)
+    pairs.real = flat
+    pairs.imag[:-1] = flat[1:]
+    strides = (int((n[1] + 3) * (n[2] + 3)), int(n[2] + 3))
+    return pairs, strides
+
+
+def _trilinear(grid, strides, i, frac):
+    sx, sy = strides
+    fx, fy, fz = frac
+    base = i[0] * sx
+    base += i[1] * sy
+    base += i[2]
+    out = []
+    for off in (0, sy, sx, sx + sy):
+        v = grid.take(base + off if off else base, mode="clip")  # indices are in range
+        r = v.real
+        z = v.imag - r
+        z *= fz
+        z += r
+        out.append(z)
+    c0, c1, c2, c3 = out
+    c1 -= c0
+    c1 *= fy
+    c1 += c0
+    c3 -= c2
+    c3 *= fy
+    c3 += c2
+    c3 -= c1
+    c3 *= fx
+    c3 += c1
+    return c3
+
+
+def _rows(*quantities):
+    """A lookup table (C, n) float32 with one row per quantity."""
+    return np.ascontiguousarray(np.stack(quantities), np.float32)
+
+
+def _lerp_rows(table, j, f):
+    """Each row of ``table`` linear between entries j and j + 1 (the last entry repeats):
+    (C, N)."""
+    lo = table.take(j, axis=1)
+    out = table.take(j + 1, axis=1, mode="clip")
+    out -= lo
+    out *= f
+    out += lo
+    return out
+
+
+def _bilinear(table, cell, p, fx, fy):
+    a = table.take(cell)
+    b = table.take(cell + 1)
+    c = table.take(cell + p)
+    d = table.take(cell + p + 1)
+    lo = a + fy * (b - a)
+    return lo + fx * (c + fy * (d - c) - lo)
+
+
+def _sample_range(data, background=0.0):
+    """Values a trilinear sample can take: the data range and the background."""
+    lo = min(float(np.min(data)), background)
+    hi = max(float(np.max(data)), background)
+    return lo, hi
+
+
+def _tables(tf, lo, hi, n, unit_distance):
+    values = np.linspace(lo, hi, n - 1) if hi > lo else np.full(n - 1, lo)
+    rgb, alpha = tf.evaluate(values)
+    rgb = np.broadcast_to(np.asarray(rgb, float), (n - 1, 3))
+    alpha = np.clip(np.broadcast_to(np.asarray(alpha, float), (n - 1,)), 0.0, ALPHA_MAX)
+    sigma = -np.log1p(-alpha) / unit_distance
+    return sigma, np.ascontiguousarray(rgb), alpha
+
+
+class _Extinction:
+    """A stand-in transfer function whose extinction is the sample value itself."""
+
+    def __init__(self, unit_distance):
+        self.unit_distance = unit_distance
+
+    def evaluate(self, s):
+        s = np.asarray(s, float)
+        return np.zeros(s.shape + (3,)), -np.expm1(-s * self.unit_distance)
+
+
+def _label_fields(volume, tf, unit_distance):
+    """Label maps as Cycles renders them (volplot.material.labels_spec): extinction
+    S = Σ σ_k·[label = k] and emission E = Σ c_k σ_k·[label = k], both trilinear in the
+    class indicators. Returns (S, the three E channels as pair grids, a TF with σ(s) = s)."""
+    from .material import CLASS_GRID
+
+    data = np.asarray(volume.array())
+    total = np.zeros(data.shape, np.float32)
+    emission = np.zeros((3,) + data.shape, np.float32)
+    for k in np.unique(data):
+        name = CLASS_GRID.format(int(k))
+        if name not in volume.fields:
+            continue
+        sigma = float(tf.extinction(np.float64(k), unit_distance))
+        rgb = np.asarray(tf.evaluate(np.float64(k))[0], np.float32)
+        ind = np.asarray(volume.fields[name], np.float32) * np.float32(sigma)
+        total += ind
+        emission += rgb[:, None, None, None] * ind
+    return total, [_pair_grid(e)[0] for e in emission], _Extinction(unit_distance)
+
+
+def _field(volume, name):
+    fields = getattr(volume, "fields", {}) or {}
+    if name not in fields:
+        raise VolplotError(f"the transfer function needs the field {name!r} but the volume has "
+                           f"{sorted(fields) or 'no extra fields'}; add it (for example "
+                           "volume.with_gradient_magnitude() or volume.with_field(name, values))")
+    return np.asarray(fields[name], np.float32)
+
+
+def _slab(oq, dq, top):
+    """Entry and exit distances of rays (3, N) through the box [0, top] (padded index space)."""
+    near = np.full(oq.shape[1], -np.inf)
+    far = np.full(oq.shape[1], np.inf)
+    for axis in range(3):
+        o, d = oq[axis], dq[axis]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ta = (0.0 - o) / d
+            tb = (top[axis] - o) / d
+        lo, hi = np.minimum(ta, tb), np.maximum(ta, tb)
+        flat = np.flatnonzero(d == 0)
+        if flat.size:  # parallel to the slab: all or nothing
+            inside = (o[flat] >= 0) & (o[flat] <= top[axis])
+            lo[flat] = np.where(inside, -np.inf, np.inf)
+            hi[flat] = np.where(inside, np.inf, -np.inf)
+        np.maximum(near, lo, out=near)
+        np.minimum(far, hi, out=far)
+    return near, far
+
+
+def _clip_halfspaces(planes, box, origin, spacing):
+    """Half-spaces ``a·q + b ≥ 0`` in padded index coordinates q."""
+    out = []
+
+    def add(point, normal):
+        point = np.asarray(point, float)
+        normal = np.asarray(normal, float)
+        if point.shape != (3,) or normal.shape != (3,) or not np.any(normal):
+            raise VolplotError(f"clip plane ({point!r}, {normal!r}) must be a point and a "
+                               "non-zero normal, each three numbers")
+        # world x = origin + (q − 1)·spacing
+        a = normal * spacing
+        b = float(np.dot(origin - spacing - point, normal))
+        out.append((a.astype(np.float32), np.float32(b)))
+
+    for plane in planes:
+        point, normal = plane
+        add(point, normal)
+    if box is not None:
+        lo, hi = (np.asarray(v, float) for v in box)
+        for axis in range(3):
+            e = np.zeros(3)
+            e[axis] = 1.0
+            add(lo, e)
+            add(hi, -e)
+    return out
+
+
+def _preintegrate(sigma, rgb, step):
+    """Tables (P, P) of segment opacity and premultiplied colour for a segment of ``step``."""
+    p, m = _PREINT_TABLE, _PREINT_SUB
+    n = len(sigma)
+    nodes = np.linspace(0.0, n - 1.0, p)  # LUT index of each table node
+    u = (np.arange(m) + 0.5) / m
+    tab_a = np.empty((p, p))
+    tab_c = np.empty((3, p, p))
+    dt = step / m
+    for row in range(p):
+        x = nodes[row] + (nodes[None, :] - nodes[row]) * u[:, None]  # (m, p) LUT positions
+        sig = np.interp(x, np.arange(n), sigma)
+        a = -np.expm1(-sig * dt)
+        trans = np.cumprod(np.vstack([np.ones((1, p)), 1.0 - a[:-1]]), axis=0)
+        w = a * trans
+        for ch in range(3):
+            tab_c[ch, row] = (w * np.interp(x, np.arange(n), rgb[:, ch])).sum(0)
+        tab_a[row] = -np.expm1(-sig.sum(0) * dt)
+    return tab_a.astype(np.float32).ravel(), [t.astype(np.float32).ravel() for t in tab_c]
+
+
+__all__ = ["MODES", "Raycaster", "raycast"]
