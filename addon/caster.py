@@ -61,6 +61,7 @@ _BLOCK = 1 << _SHIFT
 _MARGIN = 1e-3  # cells: skipped samples keep at least this far inside empty blocks
 _PREINT_TABLE = 256  # pre-integration table size per axis
 _PREINT_SUB = 64  # sub-steps per segment when building the table
+_QUAD_BYTES = 2**30  # largest grid stored as corner quads (16 bytes per padded voxel)
 
 
 def raycast(volume, tf, camera, step=None, background=(0.0, 0.0, 0.0), early_termination=0.99,
@@ -568,44 +569,59 @@ def _batches(h, w, tile, workers):
 
 
 def _pair_grid(data, background=0.0):
-    """Grid padded with the background (1 layer low, 2 high), flattened as complex64
-    pairs (v[k], v[k + 1])."""
+    """Grid padded with the background (1 layer low, 2 high) and flattened so that one gather
+    fetches several trilinear corners: complex128 quads (v[j, k], v[j, k + 1], v[j + 1, k],
+    v[j + 1, k + 1]) of float32, two gathers per sample, up to ``_QUAD_BYTES``; above that,
+    half the memory as complex64 pairs (v[k], v[k + 1]), four gathers per sample."""
     n = np.array(data.shape)
     padded = np.full(tuple(n + 3), background, np.float32)
     padded[1:n[0] + 1, 1:n[1] + 1, 1:n[2] + 1] = data
     flat = padded.ravel()
+    sy = int(n[2] + 3)
+    strides = (int((n[1] + 3) * sy), sy)
+    if 16 * flat.size <= _QUAD_BYTES:
+        quads = np.zeros((flat.size, 4), np.float32)
+        for c, off in enumerate((0, 1, sy, sy + 1)):
+            quads[:flat.size - off, c] = flat[off:]
+        return quads.view(np.complex128).ravel(), strides
     pairs = np.zeros(flat.size, np.complex64)
     pairs.real = flat
     pairs.imag[:-1] = flat[1:]
-    strides = (int((n[1] + 3) * (n[2] + 3)), int(n[2] + 3))
     return pairs, strides
 
 
 def _trilinear(grid, strides, i, frac):
+    """Trilinear values of a :func:`_pair_grid` at cells i (3, N) and fractions frac."""
     sx, sy = strides
     fx, fy, fz = frac
     base = i[0] * sx
     base += i[1] * sy
     base += i[2]
+    if grid.dtype == np.complex128:  # quads: one gather per x plane
+        planes = [grid.take(b, mode="clip").view(np.float32).reshape(-1, 4).T
+                  for b in (base, base + sx)]
+    else:  # pairs: two gathers per x plane
+        planes = []
+        for b in (base, base + sx):
+            lo, hi = grid.take(b, mode="clip"), grid.take(b + sy, mode="clip")
+            planes.append((lo.real, lo.imag, hi.real, hi.imag))
     out = []
-    for off in (0, sy, sx, sx + sy):
-        v = grid.take(base + off if off else base, mode="clip")  # indices are in range
-        r = v.real
-        z = v.imag - r
-        z *= fz
-        z += r
-        out.append(z)
-    c0, c1, c2, c3 = out
+    for a, b, c, d in planes:  # z, then y, within each x plane
+        b = b - a
+        b *= fz
+        b += a
+        d = d - c
+        d *= fz
+        d += c
+        d -= b
+        d *= fy
+        d += b
+        out.append(d)
+    c0, c1 = out
     c1 -= c0
-    c1 *= fy
+    c1 *= fx
     c1 += c0
-    c3 -= c2
-    c3 *= fy
-    c3 += c2
-    c3 -= c1
-    c3 *= fx
-    c3 += c1
-    return c3
+    return c1
 
 
 def _rows(*quantities):

@@ -321,3 +321,16 @@ def test_workers_are_kept_between_renders_and_a_dead_one_is_replaced():
         assert np.array_equal(ref, rc.render(cam, workers=2, tile=16))
         assert rc._pool is not pool and rc._pool.alive
     assert not rc._pool.alive  # closed with the caster
+
+
+@pytest.mark.parametrize("mode", ["emission_absorption", "lit", "mip"])
+def test_quad_and_pair_grids_give_identical_images(monkeypatch, mode):
+    """Grids up to _QUAD_BYTES gather corner quads, larger ones pairs: same numbers."""
+    from volplot import caster
+
+    vol, cam = paper_volume(), paper_camera(40)
+    quads = raycast(vol, PAPER_TF, cam, mode=mode)
+    monkeypatch.setattr(caster, "_QUAD_BYTES", 0)
+    rc = Raycaster(vol, PAPER_TF, mode=mode)
+    assert rc.grid.dtype == np.complex64  # the pair layout
+    assert np.array_equal(quads, rc.render(cam))
