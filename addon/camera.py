@@ -55,12 +55,6 @@ def _vec3(v, what: str) -> tuple[float, float, float]:
     return tuple(float(x) for x in a)
 
 
-def _rotate(v: np.ndarray, rot: np.ndarray) -> np.ndarray:
-    """``v @ rot.T`` for vectors (..., 3) without BLAS, whose idle threads spin on the CPU
-    that a caster worker process needs."""
-    return v[..., :1] * rot[:, 0] + v[..., 1:2] * rot[:, 1] + v[..., 2:] * rot[:, 2]
-
-
 def _unit(v, what: str) -> np.ndarray:
     a = np.asarray(v, float)
     n = float(np.linalg.norm(a))
@@ -207,28 +201,28 @@ class Camera:
         return 2.0 * math.atan(0.5 * self._plane()[2])
 
     # ------------------------------------------------------------------------ rays
-    def camera_rays(self, pixels=None) -> tuple[np.ndarray, np.ndarray]:
-        """Ray origins and unit directions in CAMERA coordinates, each (H, W, 3), row 0 top;
-        or (N, 3) for the flat pixel indices ``pixels`` (``row * W + column``)."""
+    def ray_rows(self, pixels=None) -> tuple[np.ndarray, np.ndarray]:
+        """World ray origins (on the near clip plane) and unit directions as rows (3, N), for
+        the flat pixel indices ``pixels`` (``row * W + column``; default every pixel)."""
         w, h = self.resolution
         fx, fy, scale = self._plane()
-        if pixels is None:
-            col, row = np.meshgrid(np.arange(w), np.arange(h))
-        else:
-            row, col = np.divmod(np.asarray(pixels), w)
-        u = (col + 0.5) / w - 0.5
-        v = (h - 1 - row + 0.5) / h - 0.5  # row 0 is the top: j = H − 1 − row
-        px = (u * fx + self.shift_x) * scale
-        py = (v * fy + self.shift_y) * scale
-        if self.projection == "ORTHO":
-            origins = np.stack([px, py, np.full_like(px, -self.clip_start)], axis=-1)
-            dirs = np.zeros_like(origins)
-            dirs[..., 2] = -1.0
-            return origins, dirs
-        dirs = np.stack([px, py, -np.ones_like(px)], axis=-1)
-        origins = dirs * self.clip_start
-        dirs /= np.sqrt(px * px + py * py + 1.0)[..., None]
-        return origins, dirs
+        row, col = np.divmod(np.arange(w * h) if pixels is None else np.asarray(pixels), w)
+        # image-plane coordinates per column and per row (row 0 is the top), then per pixel
+        px = ((((np.arange(w) + 0.5) / w - 0.5) * fx + self.shift_x) * scale).take(col)
+        py = ((((h - 0.5 - np.arange(h)) / h - 0.5) * fy + self.shift_y) * scale).take(row)
+        rot = self.rotation()  # columns right, up, back; by rows, not BLAS (whose idle
+        right, up, back = rot[:, :1], rot[:, 1:2], rot[:, 2:]  # threads spin on a worker's CPU)
+        plane = right * px
+        plane += up * py
+        position = np.asarray(self.position, float)[:, None]
+        if self.projection == "ORTHO":  # the view looks along −back
+            plane -= back * self.clip_start
+            return plane + position, np.repeat(-back, len(px), axis=1)
+        plane -= back  # the direction (px, py, −1) in camera coordinates
+        origins = plane * self.clip_start
+        origins += position
+        plane /= np.sqrt(px * px + py * py + 1.0)
+        return origins, plane
 
     def rays(self, pixels=None) -> tuple[np.ndarray, np.ndarray]:
         """World ray origins (on the near clip plane) and unit directions, each (H, W, 3);
@@ -240,9 +234,9 @@ class Camera:
         >>> np.round(d[1, 1], 6).tolist()
         [0.0, 0.0, -1.0]
         """
-        o, d = self.camera_rays(pixels)
-        rot = self.rotation()
-        return _rotate(o, rot) + np.asarray(self.position), _rotate(d, rot)
+        w, h = self.resolution
+        shape = (h, w, 3) if pixels is None else (-1, 3)
+        return tuple(v.T.reshape(shape) for v in self.ray_rows(pixels))
 
     def project(self, points) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Project world points ``(..., 3)`` to ``(pixel_x, pixel_y_from_top, depth)``.

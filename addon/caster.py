@@ -263,7 +263,7 @@ class Raycaster:
         """RGBA (N, 4) of the pixels ``px`` (flat indices) of one render."""
         px, camera, bg, thr, light = task
         # rays as (3, N) rows: long inner loops for every per-axis operation
-        o, d = (np.ascontiguousarray(x.T) for x in camera.rays(px))
+        o, d = camera.ray_rows(px)
         f = camera.forward
         tmax = (camera.clip_end - camera.clip_start) / np.maximum(
             f[0] * d[0] + f[1] * d[1] + f[2] * d[2], 1e-12)
@@ -708,22 +708,18 @@ def _field(volume, name):
 
 def _slab(oq, dq, top):
     """Entry and exit distances of rays (3, N) through the box [0, top] (padded index space)."""
-    near = np.full(oq.shape[1], -np.inf)
-    far = np.full(oq.shape[1], np.inf)
-    for axis in range(3):
-        o, d = oq[axis], dq[axis]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ta = (0.0 - o) / d
-            tb = (top[axis] - o) / d
-        lo, hi = np.minimum(ta, tb), np.maximum(ta, tb)
-        flat = np.flatnonzero(d == 0)
-        if flat.size:  # parallel to the slab: all or nothing
-            inside = (o[flat] >= 0) & (o[flat] <= top[axis])
-            lo[flat] = np.where(inside, -np.inf, np.inf)
-            hi[flat] = np.where(inside, np.inf, -np.inf)
-        np.maximum(near, lo, out=near)
-        np.minimum(far, hi, out=far)
-    return near, far
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / dq
+        ta = -oq * inv
+        tb = (np.asarray(top, float)[:, None] - oq) * inv
+    lo, hi = np.minimum(ta, tb), np.maximum(ta, tb)
+    axis, ray = np.nonzero(dq == 0)
+    if ray.size:  # parallel to a slab: all or nothing
+        o = oq[axis, ray]
+        inside = (o >= 0) & (o <= np.asarray(top, float)[axis])
+        lo[axis, ray] = np.where(inside, -np.inf, np.inf)
+        hi[axis, ray] = np.where(inside, np.inf, -np.inf)
+    return lo.max(0), hi.min(0)
 
 
 def _clip_halfspaces(planes, box, origin, spacing):
