@@ -1,9 +1,8 @@
 """Atomic file replacement: write to a temporary path, then rename it over the target.
 
-The temporary file lives in a private folder next to the target, so the writer creates it
-new: a file that ``mkstemp`` made and the writer then truncates to zero is flushed to disk
-by ext4 when it is closed (``auto_da_alloc``), which costs as much as a sixth of a large
-OpenVDB write.
+The temporary path is a fresh random name next to the target, so the writer creates the
+file: a file that ``mkstemp`` made and the writer then truncates to zero is flushed to disk
+by ext4 when it is closed (``auto_da_alloc``), which cost 6 % of a 512³ OpenVDB write.
 
 >>> import pathlib, tempfile
 >>> target = pathlib.Path(tempfile.mkdtemp()) / "a.txt"
@@ -16,21 +15,23 @@ OpenVDB write.
 from __future__ import annotations
 
 import os
-import tempfile
+import secrets
 from contextlib import contextmanager
 from pathlib import Path
 
 
 @contextmanager
 def replacing(path):
-    """Yield a temporary path that replaces ``path`` when the block succeeds; on any error
-    ``path`` is left as it was and the temporary file is removed."""
+    """Yield a temporary path (same folder and suffix, a random name that does not exist)
+    that replaces ``path`` when the block succeeds; on any error ``path`` is left as it was
+    and the temporary file is removed."""
     path = Path(path)
-    folder = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent))
-    tmp = folder / path.name
+    while True:  # 64 random bits: a second try is all but impossible
+        tmp = path.with_name(f".{path.stem}.{secrets.token_hex(8)}.part{path.suffix}")
+        if not tmp.exists():
+            break
     try:
         yield tmp
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
-        folder.rmdir()

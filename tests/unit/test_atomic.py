@@ -10,7 +10,7 @@ def test_the_temporary_path_is_new_and_replaces_the_target(tmp_path):
     target.write_bytes(b"old")
     with replacing(target) as tmp:
         assert not tmp.exists()  # the writer creates it: no truncation of an existing file
-        assert tmp.parent.parent == tmp_path and tmp.name == target.name
+        assert tmp.parent == tmp_path and tmp.suffix == target.suffix
         tmp.write_bytes(b"new")
         assert target.read_bytes() == b"old"
     assert target.read_bytes() == b"new"
@@ -34,3 +34,13 @@ def test_a_writer_that_writes_nothing_fails_and_keeps_the_target(tmp_path):
         pass
     assert target.read_text() == "{}"
     assert [p.name for p in tmp_path.iterdir()] == ["a.json"]
+
+
+def test_a_new_target_appears_only_when_the_write_succeeds(tmp_path):
+    target = tmp_path / "new.vdb"
+    with pytest.raises(RuntimeError), replacing(target) as tmp:
+        assert tmp != target
+        tmp.write_bytes(b"half")
+        assert not target.exists()
+        raise RuntimeError("interrupted")
+    assert list(tmp_path.iterdir()) == []
