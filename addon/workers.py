@@ -19,11 +19,17 @@ import contextlib
 import os
 import signal
 import sys
+import time
 from concurrent.futures import ThreadPoolExecutor
 from multiprocessing import Pipe
 
 #: Fork where it is the platform's own way of starting processes.
 FORK = sys.platform.startswith("linux")
+#: This process's ends of every open worker pipe: a new worker closes its copies, or the
+#: workers of other pools would never see their pipe close and never exit.
+_PIPES: set = set()
+#: Seconds a closed worker gets to exit before it is killed.
+EXIT_WAIT = 5.0
 
 
 class Workers:
@@ -45,11 +51,11 @@ class Workers:
                 here, there = Pipe()
                 pid = os.fork()
                 if pid == 0:  # the worker: never returns to the caller's code
-                    here.close()
-                    for c in self._conns:
+                    for c in (here, *_PIPES):
                         c.close()
                     _serve(fn, there)
                 there.close()
+                _PIPES.add(here)
                 self._conns.append(here)
                 self._pids.append(pid)
         except BaseException:
@@ -97,14 +103,22 @@ class Workers:
         return len(self._conns) == self.size - 1 if FORK else True
 
     def close(self) -> None:
-        """Stop the workers (they exit at the end of their pipe) and reap them."""
+        """Stop the workers (they exit at the end of their pipe) and reap them; one that
+        has not exited after ``EXIT_WAIT`` seconds is killed."""
         conns, pids = self._conns, self._pids
         self._conns, self._pids = [], []
         for c in conns:
+            _PIPES.discard(c)
             c.close()
+        deadline = time.monotonic() + EXIT_WAIT
         for pid in pids:
             with contextlib.suppress(ChildProcessError):
-                os.waitpid(pid, 0)
+                while os.waitpid(pid, os.WNOHANG) == (0, 0):
+                    if time.monotonic() > deadline:
+                        os.kill(pid, signal.SIGKILL)
+                        os.waitpid(pid, 0)
+                        break
+                    time.sleep(0.001)
 
     def __enter__(self):
         return self

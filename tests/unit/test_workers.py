@@ -65,3 +65,35 @@ def test_threads_where_the_platform_does_not_fork(monkeypatch):
 def test_more_tasks_than_workers_is_refused():
     with Workers(where, 2) as pool, pytest.raises(ValueError, match="3 tasks for 2"):
         pool.map(where, [1, 2, 3])
+
+
+def test_closing_one_pool_does_not_wait_for_another():
+    """A second pool's workers must not hold the first pool's pipes open."""
+    import time
+
+    first, second = Workers(where, 2), Workers(where, 2)
+    try:
+        pid = first._pids[0]
+        t = time.monotonic()
+        first.close()
+        assert time.monotonic() - t < 2.0  # its worker saw its pipe close and exited
+        with pytest.raises(ChildProcessError):
+            os.waitpid(pid, os.WNOHANG)
+        assert second.map(where, ["a", "b"])[1][1] != os.getpid()
+    finally:
+        second.close()
+
+
+def test_a_worker_that_does_not_exit_is_killed(monkeypatch):
+    import signal
+    import time
+
+    monkeypatch.setattr(workers, "EXIT_WAIT", 0.2)
+    pool = Workers(where, 2)
+    pid = pool._pids[0]
+    os.kill(pid, signal.SIGSTOP)  # stopped: it cannot see its pipe close
+    t = time.monotonic()
+    pool.close()
+    assert time.monotonic() - t < 2.0
+    with pytest.raises(ChildProcessError):
+        os.waitpid(pid, os.WNOHANG)
