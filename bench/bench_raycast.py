@@ -1,8 +1,9 @@
 """Benchmark volplot's reference caster against VTK's fixed-point CPU and GPU mappers.
 
 Renders the paper's function f = x² + y² + z² − x⁴ − y⁴ − z⁴ on [−1, 1]³ at 128³ and 256³
-into 512 × 512 images with one transfer function, step and camera for all three renderers,
-alternating runs in one process, and prints seconds per frame, the caster/VTK ratio and how
+into 512 × 512 images with one transfer function, step, camera and early ray termination
+(VTK's, at opacity 1 − 255/32767) for all three renderers, alternating runs in one process,
+and prints seconds per frame, the caster/VTK ratio and how
 far the images agree (mean absolute error in 8-bit units of the linear values).
 
 VTK is set up by ``volplot.vtk_peer`` (same padded field, unit distance, linear colours,
@@ -23,6 +24,10 @@ from volplot.camera import Camera
 from volplot.caster import Raycaster
 from volplot.transfer import TransferFunction
 from volplot.vtk_peer import VTKPeer
+
+#: VTK's fixed-point mapper stops a ray when its remaining opacity drops below 0xff in
+#: 15-bit fixed point (VTKKWRCHelper_CompositeColorAndCheckEarlyTermination).
+VTK_TERMINATION = 1 - 0xFF / 0x7FFF
 
 
 def paper_volume(n):
@@ -60,7 +65,8 @@ def main(argv=None):
         images = {}
         for _ in range(args.repeats):
             t = time.perf_counter()
-            images["volplot"] = caster.render(cam, workers=args.workers, tile=args.tile)
+            images["volplot"] = caster.render(cam, workers=args.workers, tile=args.tile,
+                                              early_termination=VTK_TERMINATION)
             times["volplot"].append(time.perf_counter() - t)
             for m, pl in plotters.items():
                 dt, images[m] = pl.render()
@@ -69,7 +75,8 @@ def main(argv=None):
               f"{args.workers}; caster set-up {setup:.3f} s (once per volume and TF)")
         ours = np.clip(images["volplot"][..., :3], 0, 1) * 255
         best = min(times["volplot"])
-        print(f"  volplot      {best:8.3f} s/frame")
+        print(f"  volplot      {best:8.3f} s/frame (first frame, which forks the workers: "
+              f"{times['volplot'][0]:.3f} s)")
         for m in plotters:
             vt = min(times[m])
             mae = float(np.abs(ours - images[m][..., :3].astype(float)).mean())
