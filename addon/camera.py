@@ -250,7 +250,8 @@ class Camera:
         >>> [float(a) for a in cam.project((0, 0, 0))]
         [2.0, 2.0, 5.0]
         """
-        p = (np.asarray(points, float) - np.asarray(self.position)) @ self.rotation()
+        p = np.einsum("...i,ij->...j", np.asarray(points, float) - np.asarray(self.position),
+                      self.rotation())  # not BLAS: see ray_rows
         depth = -p[..., 2]
         fx, fy, scale = self._plane()
         if self.projection == "ORTHO":

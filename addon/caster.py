@@ -231,12 +231,73 @@ class Raycaster:
         w, h = camera.resolution
         tile = max(int(tile), 1)
         batches = _batches(h, w, tile, int(workers or os.cpu_count() or 1))
+        seen = self._coverage(camera)
+        if seen is not None:  # rays that meet no block the TF can show keep the background
+            batches = [px[seen[px]] for px in batches]
         rows = self._workers(len(batches)).map(self._batch, [(px, camera, bg, thr, light)
                                                              for px in batches])
         image = np.empty((h * w, 4), np.float32)
+        image[:, :3], image[:, 3] = bg, 0.0
         for px, rgba in zip(batches, rows):
             image[px] = rgba
         return image.reshape(h, w, 4)
+
+    def _coverage(self, camera):
+        """Pixels whose ray may meet a block where σ can be non-zero: a conservative mask
+        (h·w,) from the pixel boxes of the projected super-blocks (2³ blocks grouped until
+        about 33³ are left) that hold such blocks. None without skipping, or where a
+        super-block reaches behind the near clip plane (a projection would not bound it)."""
+        if self.blocks is None:
+            return None
+        occupied, edges = self._super_blocks
+        if not occupied.any():
+            return np.zeros(camera.resolution[0] * camera.resolution[1], bool)
+        lattice = np.stack(np.meshgrid(*edges, indexing="ij"), axis=-1)
+        x, y, depth = camera.project(lattice)
+        box = []
+        for v, pick in ((x, np.minimum), (x, np.maximum), (y, np.minimum), (y, np.maximum),
+                        (depth, np.minimum)):
+            corners = [v[i:v.shape[0] - 1 + i, j:v.shape[1] - 1 + j, k:v.shape[2] - 1 + k]
+                       for i in (0, 1) for j in (0, 1) for k in (0, 1)]
+            box.append(functools.reduce(pick, corners)[occupied])
+        x0, x1, y0, y1, near = box
+        if not np.all(near > camera.clip_start):
+            return None
+        w, h = camera.resolution
+        eps = 1e-3  # pixels: far above the rounding of the projection
+        c0 = np.clip(np.ceil(x0 - eps), 0, w).astype(np.intp)
+        c1 = np.clip(np.floor(x1 + eps) + 1, 0, w).astype(np.intp)
+        r0 = np.clip(np.ceil(y0 - eps), 0, h).astype(np.intp)
+        r1 = np.clip(np.floor(y1 + eps) + 1, 0, h).astype(np.intp)
+        keep = (c1 > c0) & (r1 > r0)
+        c0, c1, r0, r1 = c0[keep], c1[keep], r0[keep], r1[keep]
+        # each rectangle as +1/−1 at its corners; two running sums count the rectangles
+        corners = np.concatenate([r0 * (w + 1) + c0, r0 * (w + 1) + c1,
+                                  r1 * (w + 1) + c0, r1 * (w + 1) + c1])
+        signs = np.repeat([1.0, -1.0, -1.0, 1.0], len(c0))
+        count = np.bincount(corners, signs, minlength=(h + 1) * (w + 1)).reshape(h + 1, w + 1)
+        np.cumsum(count, axis=0, out=count)
+        np.cumsum(count, axis=1, out=count)
+        return (count[:h, :w] > 0.5).ravel()
+
+    @functools.cached_property
+    def _super_blocks(self):
+        """(occupied (m, m, m), world edges per axis) of super-blocks of G³ skipping blocks,
+        G the smallest power of two leaving at most 33 per axis."""
+        reach, _ = self.blocks
+        nb = -(-(self.n + 2) // _BLOCK)
+        near = reach.reshape(tuple(nb)) == 0
+        g = 1
+        while -(-int(nb.max()) // g) > 33:
+            g *= 2
+        m = -(-nb // g)
+        padded = np.zeros(tuple(m * g), bool)
+        padded[:nb[0], :nb[1], :nb[2]] = near
+        occupied = padded.reshape(m[0], g, m[1], g, m[2], g).any(axis=(1, 3, 5))
+        # super-block s spans padded cells [s·g·B, (s + 1)·g·B]; world = origin + (q − 1)·spacing
+        edges = [self.origin[a] + (np.arange(m[a] + 1) * g * _BLOCK - 1.0) * self.spacing[a]
+                 for a in range(3)]
+        return occupied, edges
 
     def close(self) -> None:
         """Stop this caster's worker processes (also done when it is garbage-collected)."""

@@ -334,3 +334,26 @@ def test_quad_and_pair_grids_give_identical_images(monkeypatch, mode):
     rc = Raycaster(vol, PAPER_TF, mode=mode)
     assert rc.grid.dtype == np.complex64  # the pair layout
     assert np.array_equal(quads, rc.render(cam))
+
+
+@pytest.mark.parametrize("projection", ["PERSP", "ORTHO"])
+def test_pixel_coverage_is_conservative_and_culls_rays(projection):
+    """Rays outside the projected boxes of the visible super-blocks keep the background:
+    every pixel the full march colours is covered, and some box-hitting pixels are not."""
+    vol, cam = paper_volume(48), paper_camera(64, projection)
+    rc = Raycaster(vol, PAPER_TF)
+    seen = rc._coverage(cam)
+    full = raycast(vol, PAPER_TF, cam, empty_space_skipping=False, background=(0.2, 0.3, 0.4))
+    assert np.all(seen[full[..., 3].ravel() > 0])
+    hits = raycast(vol, FakeTF(k=1.0), cam, empty_space_skipping=False)[..., 3].ravel() > 0
+    assert np.count_nonzero(hits & ~seen) > 0  # box-hitting rays that skip the march
+    assert np.array_equal(full, rc.render(cam, background=(0.2, 0.3, 0.4)))
+
+
+def test_a_camera_inside_the_volume_renders_without_coverage():
+    vol = paper_volume(48)
+    cam = Camera(position=(0.3, -0.2, 0.1), target=(1.0, 1.0, 1.0), resolution=(24, 24))
+    rc = Raycaster(vol, PAPER_TF)
+    assert rc._coverage(cam) is None  # boxes reach behind the near plane
+    assert np.array_equal(raycast(vol, PAPER_TF, cam, empty_space_skipping=False),
+                          rc.render(cam))
