@@ -252,13 +252,27 @@ class Camera:
         """
         p = np.einsum("...i,ij->...j", np.asarray(points, float) - np.asarray(self.position),
                       self.rotation())  # not BLAS: see ray_rows
-        depth = -p[..., 2]
+        return self._to_pixels(p[..., 0], p[..., 1], p[..., 2])
+
+    def project_grid(self, xs, ys, zs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`project` of every point of the grid ``xs × ys × zs`` (1-D world
+        coordinates per axis), each result (len(xs), len(ys), len(zs)), computed axis by
+        axis (a rotation is linear, so each camera coordinate is a sum of three 1-D parts)."""
+        rot = self.rotation()
+        parts = [np.asarray(c, float) - p for c, p in zip((xs, ys, zs), self.position)]
+        cam = [parts[0][:, None, None] * rot[0, c] + parts[1][None, :, None] * rot[1, c]
+               + parts[2][None, None, :] * rot[2, c] for c in range(3)]
+        return self._to_pixels(*cam)
+
+    def _to_pixels(self, cx, cy, cz):
+        """(pixel_x, pixel_y_from_top, depth) of camera-space coordinates."""
+        depth = -cz
         fx, fy, scale = self._plane()
         if self.projection == "ORTHO":
-            x, y = p[..., 0], p[..., 1]
+            x, y = cx, cy
         else:
             with np.errstate(divide="ignore", invalid="ignore"):
-                x, y = p[..., 0] / depth, p[..., 1] / depth
+                x, y = cx / depth, cy / depth
         u = (x / scale - self.shift_x) / fx
         v = (y / scale - self.shift_y) / fy
         w, h = self.resolution

@@ -252,14 +252,13 @@ class Raycaster:
         occupied, edges = self._super_blocks
         if not occupied.any():
             return np.zeros(camera.resolution[0] * camera.resolution[1], bool)
-        lattice = np.stack(np.meshgrid(*edges, indexing="ij"), axis=-1)
-        x, y, depth = camera.project(lattice)
+        x, y, depth = camera.project_grid(*edges)
         box = []
         for v, pick in ((x, np.minimum), (x, np.maximum), (y, np.minimum), (y, np.maximum),
-                        (depth, np.minimum)):
-            corners = [v[i:v.shape[0] - 1 + i, j:v.shape[1] - 1 + j, k:v.shape[2] - 1 + k]
-                       for i in (0, 1) for j in (0, 1) for k in (0, 1)]
-            box.append(functools.reduce(pick, corners)[occupied])
+                        (depth, np.minimum)):  # over each super-block's 8 corners, per axis
+            v = pick(v[:-1], v[1:])
+            v = pick(v[:, :-1], v[:, 1:])
+            box.append(pick(v[:, :, :-1], v[:, :, 1:])[occupied])
         x0, x1, y0, y1, near = box
         if not np.all(near > camera.clip_start):
             return None

@@ -128,3 +128,13 @@ def test_frame_accepts_a_direction_and_the_figure_view():
     assert len({(round(x, 3), round(y, 3)) for x, y in zip(px, py)}) == 8  # no corner hidden
     with pytest.raises(CameraError, match="view"):
         Camera.frame(bounds, view="sideways")
+
+
+@pytest.mark.parametrize("projection", ["PERSP", "ORTHO"])
+def test_project_grid_equals_project_of_every_grid_point(projection):
+    cam = Camera(position=(4.0, -3.0, 2.5), target=(0.1, 0.2, -0.3), projection=projection,
+                 resolution=(40, 30), shift_x=0.05, shift_y=-0.1)
+    xs, ys, zs = np.linspace(-1, 1, 5), np.linspace(-0.5, 1.5, 4), np.linspace(0, 2, 3)
+    grid = np.stack(np.meshgrid(xs, ys, zs, indexing="ij"), axis=-1)
+    for a, b in zip(cam.project_grid(xs, ys, zs), cam.project(grid)):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9)
