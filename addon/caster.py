@@ -274,10 +274,11 @@ class Raycaster:
         corners = np.concatenate([r0 * (w + 1) + c0, r0 * (w + 1) + c1,
                                   r1 * (w + 1) + c0, r1 * (w + 1) + c1])
         signs = np.repeat([1.0, -1.0, -1.0, 1.0], len(c0))
-        count = np.bincount(corners, signs, minlength=(h + 1) * (w + 1)).reshape(h + 1, w + 1)
+        count = np.bincount(corners, signs, minlength=(h + 1) * (w + 1)).astype(np.int32)
+        count = count.reshape(h + 1, w + 1)
         np.cumsum(count, axis=0, out=count)
         np.cumsum(count, axis=1, out=count)
-        return (count[:h, :w] > 0.5).ravel()
+        return (count[:h, :w] > 0).ravel()
 
     @functools.cached_property
     def _super_blocks(self):
