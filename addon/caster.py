@@ -236,8 +236,7 @@ class Raycaster:
             batches = [px[seen[px]] for px in batches]
         rows = self._workers(len(batches)).map(self._batch, [(px, camera, bg, thr, light)
                                                              for px in batches])
-        image = np.empty((h * w, 4), np.float32)
-        image[:, :3], image[:, 3] = bg, 0.0
+        image = np.tile(np.append(bg, 0.0).astype(np.float32), (h * w, 1))  # background
         for px, rgba in zip(batches, rows):
             image[px] = rgba
         return image.reshape(h, w, 4)
