@@ -206,7 +206,15 @@ class Camera:
         the flat pixel indices ``pixels`` (``row * W + column``; default every pixel)."""
         w, h = self.resolution
         fx, fy, scale = self._plane()
-        row, col = np.divmod(np.arange(w * h) if pixels is None else np.asarray(pixels), w)
+        if pixels is None:
+            pixels = np.arange(w * h)
+        else:
+            pixels = np.atleast_1d(np.asarray(pixels))
+            if pixels.dtype.kind not in "iu" or (pixels.size and not (
+                    pixels.min() >= 0 and pixels.max() < w * h)):
+                raise CameraError(f"pixels must be integer indices row·W + column in "
+                                  f"0…{w * h - 1}, got {pixels.dtype} values")
+        row, col = np.divmod(pixels, w)
         # image-plane coordinates per column and per row (row 0 is the top), then per pixel
         px = ((((np.arange(w) + 0.5) / w - 0.5) * fx + self.shift_x) * scale).take(col)
         py = ((((h - 0.5 - np.arange(h)) / h - 0.5) * fy + self.shift_y) * scale).take(row)

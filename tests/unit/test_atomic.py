@@ -44,3 +44,17 @@ def test_a_new_target_appears_only_when_the_write_succeeds(tmp_path):
         assert not target.exists()
         raise RuntimeError("interrupted")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_permissions_and_symbolic_links_are_kept(tmp_path):
+    import os
+
+    target = tmp_path / "private.json"
+    target.write_text("old")
+    target.chmod(0o600)
+    link = tmp_path / "link.json"
+    link.symlink_to(target)
+    with replacing(link) as tmp:
+        tmp.write_text("new")
+    assert link.is_symlink() and target.read_text() == "new"
+    assert os.stat(target).st_mode & 0o777 == 0o600

@@ -138,3 +138,13 @@ def test_project_grid_equals_project_of_every_grid_point(projection):
     grid = np.stack(np.meshgrid(xs, ys, zs, indexing="ij"), axis=-1)
     for a, b in zip(cam.project_grid(xs, ys, zs), cam.project(grid)):
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9)
+
+
+def test_ray_rows_refuse_bad_pixel_indices():
+    cam = Camera(position=(0, 0, 5), up=(0, 1, 0), resolution=(4, 3), projection="ORTHO")
+    o, d = cam.ray_rows(5)
+    assert o.shape == d.shape == (3, 1)
+    np.testing.assert_allclose(o[:, 0], cam.rays()[0][1, 1])
+    for bad in ([12], [-1], [0.5]):
+        with pytest.raises(CameraError, match="pixels"):
+            cam.ray_rows(bad)

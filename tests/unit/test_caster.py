@@ -316,6 +316,7 @@ def test_workers_are_kept_between_renders_and_a_dead_one_is_replaced():
         assert np.array_equal(ref, rc.render(cam, workers=2, tile=16))
         assert rc._pool is pool and pool.alive  # the same forked workers
         os.kill(pool._pids[0], signal.SIGKILL)
+        os.waitpid(pool._pids[0], 0)  # dead before the render sends it a batch
         assert np.array_equal(ref, rc.render(cam, workers=2, tile=16))  # redone here
         assert not pool.alive
         assert np.array_equal(ref, rc.render(cam, workers=2, tile=16))

@@ -62,9 +62,14 @@ def test_threads_where_the_platform_does_not_fork(monkeypatch):
     assert [t for t, _ in out] == ["a", "b"] and {p for _, p in out} == {os.getpid()}
 
 
-def test_more_tasks_than_workers_is_refused():
-    with Workers(where, 2) as pool, pytest.raises(ValueError, match="3 tasks for 2"):
-        pool.map(where, [1, 2, 3])
+def test_tasks_no_worker_can_take_run_in_the_caller():
+    with Workers(where, 2) as pool:
+        out = pool.map(where, [1, 2, 3])
+        assert [t for t, _ in out] == [1, 2, 3]
+        assert [p == os.getpid() for _, p in out] == [True, False, True]
+        pool.close()
+        assert pool.map(where, [4, 5]) == [(4, os.getpid()), (5, os.getpid())]
+        assert pool.map(where, []) == []
 
 
 def test_closing_one_pool_does_not_wait_for_another():
@@ -97,3 +102,53 @@ def test_a_worker_that_does_not_exit_is_killed(monkeypatch):
     assert time.monotonic() - t < 2.0
     with pytest.raises(ChildProcessError):
         os.waitpid(pid, os.WNOHANG)
+
+
+def test_a_fork_of_the_owner_runs_the_tasks_itself_and_leaves_the_workers_alone():
+    with Workers(where, 2) as pool:
+        read, write = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # the caller's fork, e.g. a multiprocessing child
+            try:
+                out = pool.map(where, ["a", "b"])
+                ok = out == [("a", os.getpid()), ("b", os.getpid())] and not pool.alive
+                os.write(write, b"1" if ok else b"0")
+            finally:
+                os._exit(0)
+        os.close(write)
+        os.waitpid(pid, 0)
+        assert os.read(read, 1) == b"1"
+        os.close(read)
+        assert pool.alive and pool.map(where, ["c", "d"])[1][1] != os.getpid()
+
+
+def test_an_error_in_the_callers_own_task_ends_busy_workers_at_once():
+    import time
+
+    def slow_in_workers(task):
+        if task == "fail":
+            raise RuntimeError("caller's task")
+        time.sleep(30)
+
+    pool = Workers(slow_in_workers, 2)
+    t = time.monotonic()
+    with pytest.raises(RuntimeError, match="caller's task"):
+        pool.map(slow_in_workers, ["fail", "slow"])
+    assert time.monotonic() - t < 2.0 and not pool.alive
+
+
+def test_other_forks_do_not_hold_the_workers_pipes_open():
+    import multiprocessing
+    import time
+
+    pool = Workers(where, 2)
+    ctx = multiprocessing.get_context("fork")
+    other = ctx.Process(target=time.sleep, args=(10,))
+    other.start()
+    try:
+        t = time.monotonic()
+        pool.close()
+        assert time.monotonic() - t < 2.0
+    finally:
+        other.terminate()
+        other.join()
