@@ -619,10 +619,17 @@ class Raycaster:
 @functools.lru_cache(maxsize=8)
 def _batches(h, w, tile, workers):
     """Flat pixel indices of each worker's batch: the tiles on every n-th diagonal of the
-    grid of ``tile`` × ``tile`` tiles (n workers, at most one per diagonal)."""
+    grid of ``tile`` × ``tile`` tiles (n workers, at most one per diagonal), in Morton
+    order, so that rays next to each other in a batch sample nearby voxels."""
     diagonal = (np.arange(h)[:, None] // tile + np.arange(w)[None, :] // tile).ravel()
     n = max(min(workers, int(diagonal.max()) + 1), 1)
-    out = tuple(np.flatnonzero(diagonal % n == g) for g in range(n))
+    rows, cols = np.divmod(np.arange(h * w), w)
+    z = np.zeros(h * w, np.int64)  # interleaved bits of row and column
+    for bit in range(16):
+        z |= ((cols >> bit) & 1) << (2 * bit)
+        z |= ((rows >> bit) & 1) << (2 * bit + 1)
+    order = np.argsort(z, kind="stable")
+    out = tuple(order[diagonal[order] % n == g] for g in range(n))
     for px in out:
         px.flags.writeable = False  # cached: shared by every render of this size
     return out
