@@ -9,7 +9,7 @@ far the images agree (mean absolute error in 8-bit units of the linear values).
 VTK is set up by ``volplot.vtk_peer`` (same padded field, unit distance, linear colours,
 camera and sample distance); its 8-bit output is compared with the caster's linear values.
 
-    .venv/bin/python bench/bench_raycast.py [--sizes 128 256] [--repeats 3] [--workers 2]
+    .venv/bin/python bench/bench_raycast.py [--sizes 128 256] [--repeats 11] [--workers 2]
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[128, 256])
     ap.add_argument("--resolution", type=int, default=512)
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=11)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--tile", type=int, default=128)
     args = ap.parse_args(argv)
