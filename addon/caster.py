@@ -137,7 +137,7 @@ class Raycaster:
         self.tf = tf
         self.lighting = tuple(float(x) for x in lighting)
         self.background = 0.0 if self.emission else float(getattr(volume, "background", 0.0))
-        self.grid, self.strides = _pair_grid(data, self.background)
+        self.grid, self.strides = _corner_grid(data, self.background)
         self.lo, self.hi = _sample_range(data, self.background)
         self.lut_size = max(int(lut_size), 2)
         sigma, rgb, alpha = _tables(tf, self.lo, self.hi, self.lut_size, self.unit_distance)
@@ -145,7 +145,7 @@ class Raycaster:
         self.ramp = None
         ramp = getattr(tf, "gradient_ramp", None)
         if ramp is not None:
-            gm = _pair_grid(_field(volume, "gradient_magnitude"))[0]
+            gm = _corner_grid(_field(volume, "gradient_magnitude"))[0]
             self.ramp = (gm, np.asarray(ramp[0], float), np.asarray(ramp[1], float),
                          _rows(alpha))
         self.colour = None
@@ -154,7 +154,7 @@ class Raycaster:
             cdata = _field(volume, cf)
             clo, chi = _sample_range(cdata)
             crgb = _tables(tf, clo, chi, self.lut_size, self.unit_distance)[1]
-            self.colour = (_pair_grid(cdata)[0], clo, chi, _rows(*crgb.T))
+            self.colour = (_corner_grid(cdata)[0], clo, chi, _rows(*crgb.T))
         self.clips = _clip_halfspaces(clip_planes, clip_box, self.origin, self.spacing)
         self.preintegrated = bool(preintegrated)
         if self.preintegrated:
@@ -173,10 +173,15 @@ class Raycaster:
         self._pool = self._finalizer = None
 
     # ------------------------------------------------------------------ set-up
+    @property
+    def _block_counts(self):
+        """Skipping blocks per axis: the padded cells, B at a time."""
+        return -(-(self.n + 2) // _BLOCK)
+
     def _block_grid(self, data, sigma):
         """Per block of padded cells: a lower bound on its Chebyshev distance in blocks to
         the nearest block where σ can be non-zero (0 for those), and the block strides."""
-        nb = -(-(self.n + 2) // _BLOCK)
+        nb = self._block_counts
         full = np.full(tuple(nb * _BLOCK + 1), self.background, np.float32)
         full[1:self.n[0] + 1, 1:self.n[1] + 1, 1:self.n[2] + 1] = data
         # block b owns cells [bB, bB + B) whose trilinear corners are [bB, bB + B]
@@ -284,7 +289,7 @@ class Raycaster:
         """(occupied (m, m, m), world edges per axis) of super-blocks of G³ skipping blocks,
         G the smallest power of two leaving at most 33 per axis."""
         reach, _ = self.blocks
-        nb = -(-(self.n + 2) // _BLOCK)
+        nb = self._block_counts
         near = reach.reshape(tuple(nb)) == 0
         g = 1
         while -(-int(nb.max()) // g) > 33:
@@ -635,7 +640,7 @@ def _batches(h, w, tile, workers):
     return out
 
 
-def _pair_grid(data, background=0.0):
+def _corner_grid(data, background=0.0):
     """Grid padded with the background (1 layer low, 2 high) and flattened so that one gather
     fetches several trilinear corners: complex128 quads (v[j, k], v[j, k + 1], v[j + 1, k],
     v[j + 1, k + 1]) of float32, two gathers per sample, up to ``_QUAD_BYTES``; above that,
@@ -658,7 +663,7 @@ def _pair_grid(data, background=0.0):
 
 
 def _trilinear(grid, strides, i, frac):
-    """Trilinear values of a :func:`_pair_grid` at cells i (3, N) and fractions frac."""
+    """Trilinear values of a :func:`_corner_grid` at cells i (3, N) and fractions frac."""
     sx, sy = strides
     fx, fy, fz = frac
     base = i[0] * sx
@@ -761,7 +766,7 @@ def _label_fields(volume, tf, unit_distance):
         ind = np.asarray(volume.fields[name], np.float32) * np.float32(sigma)
         total += ind
         emission += rgb[:, None, None, None] * ind
-    return total, [_pair_grid(e)[0] for e in emission], _Extinction(unit_distance)
+    return total, [_corner_grid(e)[0] for e in emission], _Extinction(unit_distance)
 
 
 def _field(volume, name):

@@ -3,8 +3,8 @@
 Renders the paper's function f = x² + y² + z² − x⁴ − y⁴ − z⁴ on [−1, 1]³ at 128³ and 256³
 into 512 × 512 images with one transfer function, step, camera and early ray termination
 (VTK's, at opacity 1 − 255/32767) for all three renderers, alternating runs in one process,
-and prints seconds per frame, the caster/VTK ratio and how
-far the images agree (mean absolute error in 8-bit units of the linear values).
+and prints seconds per frame, the caster/VTK ratio and how far the images agree (mean
+absolute error in 8-bit units of the linear values).
 
 VTK is set up by ``volplot.vtk_peer`` (same padded field, unit distance, linear colours,
 camera and sample distance); its 8-bit output is compared with the caster's linear values.
