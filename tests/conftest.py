@@ -10,6 +10,23 @@ TIERS = ("unit", "bpy", "blender")
 ARTIFACTS = Path(__file__).resolve().parent.parent / "out" / "tests"
 
 
+class _RootIsAFolder:
+    """The repository root is the Blender extension, a package: pytest would import its
+    ``__init__.py`` (for xunit set-up) under the checkout folder's name, which fails when that
+    name is no Python identifier (``mktemp -d`` makes ``tmp.XXXX``). No test lives there, so
+    it is collected as a plain folder."""
+
+    @pytest.hookimpl(tryfirst=True)
+    def pytest_collect_directory(self, path, parent):
+        if path == parent.config.rootpath:
+            return pytest.Dir.from_parent(parent, path=path)
+        return None
+
+
+def pytest_configure(config):
+    config.pluginmanager.register(_RootIsAFolder(), "volplot-root-is-a-folder")
+
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
         parts = Path(str(item.fspath)).parts
