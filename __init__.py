@@ -4,43 +4,39 @@ The library lives in ``addon/``; once the extension is enabled, ``import volplot
 to it inside Blender, so scripts and the UI call the same code.
 """
 
-import sys
-
 import bpy
 
 from . import addon, operators, panels
+from .addon import module_alias
 
 _CLASSES = (*operators.CLASSES, *panels.CLASSES)
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(_CLASSES)
-_previous_module = None
+_alias = None
 
 
 def register():
     """Register classes and the File > Import entry; make ``import volplot`` give this
-    extension's library."""
-    global _previous_module
+    extension's library (every ``volplot.*`` module is the library's own module object)."""
+    global _alias
     _unregister_if_registered()
     _register_classes()
     operators.register_properties()
     operators.register_menus()
     bpy.app.handlers.depsgraph_update_post.append(_culling_guard)
-    if sys.modules.get("volplot") is not addon:
-        _previous_module = sys.modules.get("volplot")
-        sys.modules["volplot"] = addon
+    _alias = module_alias.install("volplot", addon)
 
 
 def unregister():
     """Remove everything register() added."""
+    global _alias
     if _culling_guard in bpy.app.handlers.depsgraph_update_post:
         bpy.app.handlers.depsgraph_update_post.remove(_culling_guard)
     operators.unregister_menus()
     operators.unregister_properties()
     _unregister_classes()
-    if sys.modules.get("volplot") is addon:
-        if _previous_module is not None:
-            sys.modules["volplot"] = _previous_module
-        else:
-            del sys.modules["volplot"]
+    if _alias is not None:
+        module_alias.uninstall(_alias)
+        _alias = None
 
 
 @bpy.app.handlers.persistent

@@ -14,27 +14,84 @@ by ext4 when it is closed (``auto_da_alloc``), which cost 6 % of a 512³ OpenVDB
 
 from __future__ import annotations
 
+import errno
 import os
 import secrets
 import shutil
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
+
+from .errors import WriteError
+
+_CAUSES = {errno.ENOSPC: "the disk is full", errno.EDQUOT: "the disk quota is exceeded",
+           errno.EFBIG: "the file is larger than this system allows",
+           errno.EROFS: "the folder is on a read-only file system",
+           errno.EACCES: "permission denied", errno.EPERM: "permission denied"}
 
 
 @contextmanager
-def replacing(path):
+def replacing(path, check=None):
     """Yield a temporary path (same folder and suffix, a random name that does not exist)
-    that replaces ``path`` when the block succeeds, with ``path``'s permissions; on any error
-    ``path`` is left as it was and the temporary file is removed."""
+    that replaces ``path`` when the block succeeds, with ``path``'s permissions.
+
+    Before the rename the temporary file must exist, be non-empty and pass ``check(tmp)``
+    (which raises :class:`WriteError` for an incomplete file: writers such as OpenVDB do
+    not report a full disk). On any error ``path`` is left as it was, the temporary file is
+    removed, and file-system errors come back as a :class:`WriteError` that names ``path``
+    and the cause.
+    """
     path = Path(os.path.realpath(path))  # through symbolic links: the link stays a link
+    if not os.access(path.parent, os.W_OK):
+        raise WriteError(f"cannot write {path}: {path.parent} is not writable "
+                         f"({_cause(path.parent)}); choose another folder")
     while True:  # 64 random bits: a second try is all but impossible
         tmp = path.with_name(f".{path.stem}.{secrets.token_hex(8)}.part{path.suffix}")
         if not tmp.exists():
             break
     try:
-        yield tmp
-        if path.exists():
-            shutil.copymode(path, tmp)  # the replaced file keeps its permissions
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+        try:
+            yield tmp
+            if not tmp.is_file() or tmp.stat().st_size == 0:
+                raise WriteError(f"could not write {path}: the writer produced "
+                                 f"{'an empty file' if tmp.is_file() else 'no file'} "
+                                 f"({_space(path.parent)}); {path.name} is unchanged")
+            if check is not None:
+                check(tmp)
+            if path.exists():
+                shutil.copymode(path, tmp)  # the replaced file keeps its permissions
+            os.replace(tmp, path)
+        except WriteError:
+            raise
+        except OSError as exc:
+            cause = _CAUSES.get(exc.errno, exc.strerror or str(exc))
+            raise WriteError(f"could not write {path}: {cause}; {path.name} is unchanged "
+                             f"({exc})") from exc
+    finally:  # a folder that refuses the clean-up must not hide the real error
+        with suppress(OSError):
+            tmp.unlink(missing_ok=True)
+
+
+def incomplete(path, what: str) -> WriteError:
+    """The error for a temporary file that a check found incomplete."""
+    return WriteError(f"{what} was written incompletely ({_space(Path(path).parent)}); the "
+                      "file it was to replace is unchanged")
+
+
+def _cause(folder: Path) -> str:
+    try:
+        if os.statvfs(folder).f_flag & os.ST_RDONLY:
+            return "a read-only file system"
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return "permission denied" if folder.exists() else "it does not exist"
+
+
+def _space(folder: Path) -> str:
+    try:
+        st = os.statvfs(folder)
+    except OSError:
+        return "the folder cannot be inspected"
+    free = st.f_bavail * st.f_frsize
+    if free < 1 << 20:
+        return f"the disk is full: {free} bytes free in {folder}"
+    return f"{free / 2**30:.1f} GiB free in {folder}"

@@ -30,6 +30,15 @@ def set_volume_integration(cycles, biased: bool, step_rate: float) -> None:
                           "(Blender 5.0 added them); use a biased preset such as 'check'")
 
 
+def set_sampling_pattern(cycles, pattern: str) -> None:
+    """Cycles' sample pattern, where this Blender offers it (new scenes default to
+    Automatic, the factory startup file to Tabulated Sobol: name it, so that every scene
+    renders alike)."""
+    items = cycles.bl_rna.properties["sampling_pattern"].enum_items.keys()
+    if pattern in items:
+        cycles.sampling_pattern = pattern
+
+
 def material_volume_settings(material) -> None:
     """Linear interpolation of grids, the integral's trilinear convention."""
     material.cycles.volume_interpolation = "LINEAR"

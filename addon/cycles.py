@@ -19,15 +19,18 @@ import bpy
 import numpy as np
 
 from .atomic import replacing
-from .errors import RenderError
+from .errors import RenderError, WriteError
+from .file_checks import check_image
 from .render_settings import RenderSettings
 from .scene import (
     PROP_KEY,
     apply_settings,
     check_grid_binding,
     refresh_culling,
+    use_background,
     warn_visible_background,
 )
+from .scene_state import borrowed
 
 _FORMATS = {".png": "PNG", ".exr": "OPEN_EXR", ".tif": "TIFF", ".tiff": "TIFF"}
 
@@ -47,13 +50,15 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
     """Render the scene with a preset and return the float image (plus optional files).
 
     ``paths`` may name .png (8- or 16-bit per the preset's colour depth), .exr and .tif
-    files; each is written atomically from the same render.
+    files; each is written atomically from the same render and checked before it replaces
+    an existing file. The scene's own settings (resolution, output, colour management,
+    device, world) are as they were afterwards, also after a failed render.
     """
     scene = scene or bpy.context.scene
     paths = [Path(p) for p in paths]
     for path in paths:
         _format(path)
-    settings = apply_settings(_resolve(settings, resolution, samples, changes), scene)
+    settings = _resolve(settings, resolution, samples, changes)
     if scene.camera is None:
         raise RenderError("the scene has no camera; call volplot.scene.set_camera first")
     for obj in scene.objects:
@@ -64,16 +69,19 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
             check_grid_binding(obj)
     tmpdir = Path(tempfile.mkdtemp(prefix="volplot-render-"))
     try:
-        exr = tmpdir / "render.exr"
-        _set_output(scene, "OPEN_EXR", "32")
-        scene.render.filepath = str(exr)
-        start = time.perf_counter()
-        bpy.ops.render.render(write_still=True, scene=scene.name)
-        seconds = time.perf_counter() - start
-        if not exr.exists():
-            raise RenderError(f"Cycles wrote no image to {exr}")
-        rgba = read_exr(exr)
-        files = [_save(scene, settings, p) for p in paths]
+        with borrowed(scene):
+            apply_settings(settings, scene)
+            use_background(scene, settings.background)
+            exr = tmpdir / "render.exr"
+            _set_output(scene, "OPEN_EXR", "32")
+            scene.render.filepath = str(exr)
+            start = time.perf_counter()
+            bpy.ops.render.render(write_still=True, scene=scene.name)
+            seconds = time.perf_counter() - start
+            if not exr.exists():
+                raise RenderError(f"Cycles wrote no image to {exr}")
+            rgba = read_exr(exr)
+            files = [_save(scene, settings, p, rgba.shape) for p in paths]
     finally:
         shutil.rmtree(tmpdir, ignore_errors=True)
     return RenderResult(rgba=rgba, seconds=seconds, settings=settings, files=files)
@@ -88,6 +96,8 @@ def _resolve(settings, resolution, samples, changes) -> RenderSettings:
 
 def _set_output(scene, file_format: str, depth: str) -> None:
     im = scene.render.image_settings
+    if hasattr(im, "color_management"):  # the file follows the scene's Standard view
+        im.color_management = "FOLLOW_SCENE"
     im.file_format = file_format
     im.color_mode = "RGBA"
     im.color_depth = depth
@@ -95,14 +105,18 @@ def _set_output(scene, file_format: str, depth: str) -> None:
         im.exr_codec = "ZIP"
 
 
-def _save(scene, settings: RenderSettings, path: Path) -> Path:
-    """Write the last render to ``path`` (format from the suffix) via a temporary file."""
+def _save(scene, settings: RenderSettings, path: Path, shape) -> Path:
+    """Write the last render to ``path`` (format from the suffix) via a temporary file that
+    must hold a whole image of the render's size before it replaces ``path``."""
     fmt = _format(path)
     depth = "32" if fmt == "OPEN_EXR" else ("16" if settings.color_depth == "16" else "8")
     _set_output(scene, fmt, depth)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with replacing(path) as tmp:
-        bpy.data.images["Render Result"].save_render(str(tmp), scene=scene)
+    with replacing(path, check=lambda tmp: check_image(tmp, shape[1], shape[0])) as tmp:
+        try:
+            bpy.data.images["Render Result"].save_render(str(tmp), scene=scene)
+        except RuntimeError as exc:  # Blender's own report of a failed save
+            raise WriteError(f"could not write {path}: {exc}") from None
     return path
 
 

@@ -35,3 +35,8 @@ class RenderError(VolplotError, RuntimeError):
 
 class ReaderError(VolplotError, ValueError):
     """A file that cannot be read as a volume: missing, unsupported, corrupt or ambiguous."""
+
+
+class WriteError(VolplotError, OSError):
+    """A file that could not be written whole (full disk, read-only folder, no permission);
+    the file it was to replace is left as it was."""

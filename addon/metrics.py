@@ -9,13 +9,16 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import replacing
 from .errors import VolplotError
+from .file_checks import check_image
 
 
 @dataclass
@@ -126,18 +129,22 @@ def save_comparison(a, b, folder, stem: str, scale: float | None = None) -> list
         imsave = None
     paths = []
     for key, img in images.items():
+        img = np.clip(img, 0.0, 1.0)
         if imsave is not None:
             path = folder / f"{stem}_{key}.png"
-            img = np.clip(img, 0.0, 1.0)
             if img.ndim == 3 and img.shape[-1] == 1:
                 img = img[..., 0]
-            imsave(path, img, cmap="gray" if img.ndim == 2 else None, vmin=0.0, vmax=1.0)
+            check = functools.partial(check_image, width=img.shape[1], height=img.shape[0])
+            with replacing(path, check=check) as tmp:
+                imsave(tmp, img, cmap="gray" if img.ndim == 2 else None, vmin=0.0, vmax=1.0)
         else:
             path = folder / f"{stem}_{key}.npy"
-            np.save(path, img)
+            with replacing(path) as tmp:
+                np.save(tmp, np.asarray(images[key]))
         paths.append(path)
     text = folder / f"{stem}.txt"
-    text.write_text(str(c) + "\n")
+    with replacing(text) as tmp:
+        tmp.write_text(str(c) + "\n")
     paths.append(text)
     return paths
 

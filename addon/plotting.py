@@ -17,7 +17,7 @@ import numpy as np
 
 from .camera import Camera
 from .cycles import RenderResult, render
-from .errors import SceneError, VolplotError
+from .errors import SceneError
 from .scene import (
     PROP_KEY,
     add_key_light,
@@ -26,6 +26,7 @@ from .scene import (
     read_camera,
     read_clips,
     read_material,
+    read_mode,
     set_camera,
     with_required_fields,
 )
@@ -37,7 +38,7 @@ CHECK_STEP = 0.125
 #: Scattering events Cycles follows in lit figures.
 LIT_BOUNCES = 4
 #: Data-block collections a plot adds to; a failed plot removes what it added (objects first).
-_CREATED = ("objects", "volumes", "materials", "cameras", "lights")
+_CREATED = ("scenes", "objects", "volumes", "materials", "cameras", "lights", "worlds")
 #: Options of the reference caster's set-up (the rest are per-render options).
 _CASTER_SETUP = ("step", "preintegrated", "mode", "lut_size", "empty_space_skipping",
                  "lighting")
@@ -71,7 +72,8 @@ class Plot:
         material = obj.data.materials[0]
         tf, ud, _ = read_material(material)
         planes, box = read_clips(material)
-        return cls(volume, tf, read_camera(scene or obj.users_scene[0]), obj, ud, planes, box)
+        return cls(volume, tf, read_camera(scene or obj.users_scene[0]), obj, ud, planes, box,
+                   read_mode(material))
 
     @property
     def scene(self):
@@ -122,6 +124,12 @@ class Plot:
         """(comparison, Cycles image, reference image) of :meth:`check`."""
         from .metrics import compare
 
+        if self.mode != "emission":
+            raise SceneError(
+                f"{self.object.name!r} is a mode={self.mode!r} plot (light scattered by the "
+                "volume, path traced by Cycles); the reference caster computes the "
+                "emission-absorption integral only, so there is nothing exact to compare. "
+                "Check the same data plotted with mode='emission'")
         options.setdefault("step", step_voxels * min(self.volume.spacing))
         options.setdefault("early_termination", 1.0)
         cycles = self.render("check", background=background).rgba
@@ -136,36 +144,42 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
          projection: str = "PERSP", resolution=(512, 512), margin: float = 0.05,
          clip_planes=(), clip_box=None, name: str | None = None, scene=None,
          empty: bool = False, mode: str = "emission", light=(-1.0, -0.5, -1.0),
-         cull: bool = True, **volume_options) -> Plot:
+         cull: bool = True, frame: int | None = None, **volume_options) -> Plot:
     """Plot an array, expression, callable, Volume or file in the current Blender scene.
 
     ``cmap``, ``opacity``, ``opacity_from`` (transparent below this value or percentile,
     e.g. ``"60%"``) and ``clim`` (value range, default robust percentiles) build the
-    transfer function; ``bounds``/``shape`` sample expressions and callables. ``empty=True``
-    starts from an empty scene. ``mode="lit"`` makes a shaded figure instead of the
+    transfer function; ``bounds``/``shape`` sample expressions and callables. ``frame``
+    picks one frame of a time series (a 4-D file, a glob or a list of Volumes).
+    ``empty=True`` plots into a new, empty scene (the user's scenes are kept).
+    ``mode="lit"`` makes a shaded figure instead of the
     integral plot: the volume scatters (albedo from the colormap, same σ) the light of a sun
     shining along ``light`` and of the background. ``cull=False`` makes Cycles march the
     full grid instead of skipping what the TF hides (the same image, slower; see
-    volplot.culling). A failed call leaves the scene as it was.
+    volplot.culling). The plot's camera becomes the scene camera and ``resolution`` the
+    scene's resolution; nothing else of the scene changes. A failed call leaves the scene
+    (and the window's scene) as it was.
     """
-    if empty:
-        new_scene()
-    scene = scene or bpy.context.scene
-    volume = as_volume(source, bounds=bounds, shape=shape, **volume_options)
+    volume = as_volume(source, bounds=bounds, shape=shape, frame=frame, **volume_options)
     tf = _transfer_function(volume, cmap, opacity, opacity_from, clim, unit_distance)
     volume = with_required_fields(volume, tf)
     ud = float(unit_distance or tf.unit_distance or volume.default_unit_distance)
     camera = Camera.frame(_render_bounds(volume), view=view, projection=projection,
                           margin=margin, resolution=tuple(resolution))
+    window = bpy.context.window
+    window_scene = window.scene if window is not None else None
     before = {kind: set(getattr(bpy.data, kind)) for kind in _CREATED}
     try:
+        scene = new_scene() if empty else (scene or bpy.context.scene)
         obj = add_to_scene(volume, tf, name=name, scene=scene, unit_distance=ud,
                            clip_planes=clip_planes, clip_box=clip_box, mode=mode, cull=cull)
         set_camera(camera, scene)
         if mode == "lit":
             add_key_light(light, scene=scene)
-    except VolplotError:
-        for kind in _CREATED:  # objects first, then the data they used
+    except BaseException:
+        if window is not None and window.scene != window_scene:
+            window.scene = window_scene
+        for kind in _CREATED:  # scenes and objects first, then the data they used
             blocks = getattr(bpy.data, kind)
             for block in set(blocks) - before[kind]:
                 blocks.remove(block)

@@ -28,6 +28,8 @@ class RenderSettings:
     volume_bounces: int = 0  # scattering events (lit figures); plots need none
     resolution: tuple[int, int] | None = None
     threads: int | None = None  # None: all cores
+    device: str | None = None  # CPU | GPU; None: the scene's (the user's choice)
+    sampling_pattern: str = "TABULATED_SOBOL"
     seed: int = 0
     background: tuple[float, float, float] | str = (0.0, 0.0, 0.0)  # or "transparent"
     file_format: str = "OPEN_EXR"  # OPEN_EXR | PNG | TIFF

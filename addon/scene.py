@@ -26,6 +26,8 @@ from .version import __version__
 from .volume import Volume
 
 PROP_KEY = "volplot"
+#: Custom property that tags the camera and light volplot made (one each per scene).
+ROLE_KEY = "volplot_role"
 
 
 # ------------------------------------------------------------------ volume files
@@ -217,6 +219,13 @@ def read_material(material):
     return tf, unit_distance, t["volplot.attribute"].attribute_name
 
 
+def read_mode(material) -> str:
+    """The plot mode a volplot material was built for: ``"lit"`` (scattering) or
+    ``"emission"`` (the emission–absorption integral)."""
+    return "lit" if material.node_tree and "volplot.scatter" in material.node_tree.nodes \
+        else "emission"
+
+
 def read_clips(material) -> tuple[tuple, tuple | None]:
     """The clip planes ``((point, normal), ...)`` and clip box ``(lo, hi)`` of a volplot
     material, read from its inside-test nodes."""
@@ -293,7 +302,7 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     ud = float(unit_distance or getattr(tf, "unit_distance", None) or volume.default_unit_distance)
     volume = with_required_fields(volume, tf)
     path = grid_file(volume, folder)
-    obj = bpy.data.objects.get(name)
+    obj = _scene_object(scene, name)
     if obj is not None and obj.type != "VOLUME":
         raise SceneError(f"object {name!r} exists and is a {obj.type}, not a volume; "
                          "pass another name")
@@ -320,10 +329,26 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     shift = [-compat.VOXEL_SAMPLE_OFFSET * s for s in volume.spacing]  # 0 from Blender 5.0
     obj.matrix_world = _to_blender_matrix(_translation(shift))
     obj[PROP_KEY] = json.dumps({
-        "grid": volume.name, "file": str(path), "unit_distance": ud, "units": volume.units,
-        "background": volume.background,
+        "name": name, "grid": volume.name, "file": str(path), "unit_distance": ud,
+        "units": volume.units, "background": volume.background,
         "culled": culling.interval_to_json(hidden if render_path else None)})
     return obj
+
+
+def _scene_object(scene, name: str):
+    """The object of ``scene`` that volplot made under ``name`` (Blender may have suffixed
+    the name when another scene has one), or None: objects of other scenes are never
+    touched."""
+    obj = scene.objects.get(name)
+    if obj is not None:
+        return obj
+    return next((o for o in scene.objects if o.get(PROP_KEY) is not None and o.type == "VOLUME"
+                 and _plot_info(o).get("name") == name), None)
+
+
+def _scene_role(scene, role: str):
+    """volplot's camera or key light in ``scene`` (tagged by role), or None."""
+    return next((o for o in scene.objects if o.get(ROLE_KEY) == role), None)
 
 
 def _plot_info(obj) -> dict:
@@ -461,9 +486,10 @@ def add_key_light(direction=(-1.0, -0.5, -1.0), strength: float = 3.0, scene=Non
     from mathutils import Vector
 
     scene = scene or bpy.context.scene
-    obj = bpy.data.objects.get(name)
+    obj = _scene_role(scene, "key light")
     if obj is None:
         obj = bpy.data.objects.new(name, bpy.data.lights.new(name, "SUN"))
+        obj[ROLE_KEY] = "key light"
         scene.collection.objects.link(obj)
     obj.data.energy = float(strength)
     obj.rotation_mode = "QUATERNION"
@@ -475,9 +501,10 @@ def add_key_light(direction=(-1.0, -0.5, -1.0), strength: float = 3.0, scene=Non
 def set_camera(camera, scene=None, name: str = "volplot camera"):
     """Create or update the scene camera from a :class:`volplot.camera.Camera`."""
     scene = scene or bpy.context.scene
-    obj = bpy.data.objects.get(name)
+    obj = _scene_role(scene, "camera")
     if obj is None:
         obj = bpy.data.objects.new(name, bpy.data.cameras.new(name))
+        obj[ROLE_KEY] = "camera"
         scene.collection.objects.link(obj)
     cam = obj.data
     cam.type = camera.projection
@@ -531,13 +558,20 @@ def read_camera(scene=None):
 
 # ------------------------------------------------------------------ settings
 def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings:
-    """Set everything the factory settings leave wrong for a plot (see render_settings)."""
+    """Set everything the factory settings leave wrong for a plot (see render_settings).
+
+    The device (CPU, CUDA, OptiX, HIP, Metal, oneAPI) is the user's and is left alone unless
+    the settings name one; the world is not touched (renders use a world of their own, see
+    :func:`use_background`). Renders call this inside :func:`volplot.scene_state.borrowed`,
+    so the user's settings come back afterwards; the UI's Apply Render Preset keeps them.
+    """
     settings = preset(settings)
     scene = scene or bpy.context.scene
     r = scene.render
     r.engine = "CYCLES"
     c = scene.cycles
-    c.device = "CPU"
+    if settings.device:
+        c.device = settings.device
     c.samples = settings.samples
     c.seed = settings.seed
     c.use_adaptive_sampling = False
@@ -550,10 +584,15 @@ def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings
     c.volume_bounces = settings.volume_bounces  # 0 for emission–absorption plots
     c.transparent_max_bounces = 1024  # volume bounds count as transparent surfaces
     compat.set_volume_integration(c, settings.biased, settings.step_rate)
-    scene.view_settings.view_transform = "Standard"
-    scene.view_settings.look = "None"
-    scene.view_settings.exposure = 0.0
-    scene.view_settings.gamma = 1.0
+    compat.set_sampling_pattern(c, settings.sampling_pattern)
+    view = scene.view_settings
+    view.view_transform = "Standard"
+    view.look = "None"
+    view.exposure = 0.0
+    view.gamma = 1.0
+    view.use_curve_mapping = False
+    if hasattr(view, "use_white_balance"):  # Blender 4.3+
+        view.use_white_balance = False
     scene.display_settings.display_device = "sRGB"
     r.dither_intensity = 0.0  # 8-bit files are the exact rounding of the float image
     if settings.threads:
@@ -564,26 +603,41 @@ def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings
     if settings.resolution:
         r.resolution_x, r.resolution_y = settings.resolution
         r.resolution_percentage = 100
-    _set_background(scene, settings.background)
     return settings
 
 
-def _set_background(scene, background) -> None:
-    world = scene.world or bpy.data.worlds.new("volplot world")
-    scene.world = world
-    tree = compat.node_tree(world)
+def use_background(scene, background, temporary: bool = True):
+    """Point the scene at a world that is a plain background (linear RGB, or
+    ``"transparent"``: black, with film transparency). The scene's own world is not edited;
+    a ``temporary`` world is removed by :func:`volplot.scene_state.borrowed`."""
     transparent = isinstance(background, str)
     if transparent and background != "transparent":
         raise SceneError(f"background {background!r}: use an RGB triple or 'transparent'")
     colour = (0.0, 0.0, 0.0) if transparent else tuple(float(v) for v in background)
-    build_tree(tree, [
+    world = bpy.data.worlds.new("volplot background")
+    if temporary:
+        world["volplot_temporary"] = True
+    build_tree(compat.node_tree(world), [
         dict(name="background", type="ShaderNodeBackground", label="Background (linear RGB)",
              loc=(0, 0), inputs={"Color": (*colour, 1.0), "Strength": 1.0}),
         dict(name="output", type="ShaderNodeOutputWorld", label="Output", loc=(250, 0)),
     ], [("background", 0, "output", "Surface")])
+    scene.world = world
     scene.render.film_transparent = transparent
+    return world
 
 
-def new_scene() -> None:
-    """Empty the current file (factory settings, no objects) for a scripted plot."""
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+def new_scene(name: str = "volplot"):
+    """A new, empty scene for a scripted plot, made the window's scene and returned.
+
+    The user's scenes, data, preferences and extensions are untouched (Blender's factory
+    reset would disable every extension, volplot included). The new scene is volplot's own,
+    so it keeps the ``publication`` settings and a black background for renders from the UI.
+    """
+    scene = bpy.data.scenes.new(name)
+    apply_settings("publication", scene)
+    use_background(scene, (0.0, 0.0, 0.0), temporary=False)
+    window = bpy.context.window or next(iter(bpy.context.window_manager.windows), None)
+    if window is not None:
+        window.scene = scene
+    return scene

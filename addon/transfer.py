@@ -36,6 +36,7 @@ from .colormaps import categorical_palette, get_colormap
 from .colorspace import linear_to_srgb, srgb_to_linear
 from .datastats import _finite, _percent, data_range, histogram
 from .errors import TransferFunctionError
+from .file_checks import check_json
 from .ramp_fit import CYCLES_RAMP_TABLE, MAX_STOPS, fit_ramp, interpolate
 
 SCHEMA = "volplot.transfer_function"
@@ -620,7 +621,8 @@ class TransferFunction:
         text = json.dumps(self.to_dict(), indent=1)
         if path is not None:
             path = Path(path)
-            with replacing(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
+            with replacing(path, check=check_json) as tmp, \
+                    open(tmp, "w", encoding="utf-8") as f:
                 f.write(text)
                 f.flush()
                 os.fsync(f.fileno())

@@ -26,6 +26,7 @@ import numpy as np
 
 from .atomic import replacing
 from .errors import VDBError
+from .file_checks import check_vdb
 from .version import __version__
 from .volume import Volume
 
@@ -140,8 +141,9 @@ def write_vdb(path, volume: Volume, tolerance: float = 0.0, overwrite: bool = Tr
               shell: bool = False) -> WriteReport:
     """Write a Volume (and its fields, as named grids) to ``path`` atomically.
 
-    The file is written to a temporary name in the same folder and renamed over the
-    target, so an interrupted write never leaves a half file where a good one was.
+    The file is written to a temporary name in the same folder, checked to be whole (OpenVDB
+    does not report a full disk: volplot.file_checks) and renamed over the target, so a
+    failed or interrupted write never leaves a half file where a good one was.
     """
     path = Path(path)
     if path.suffix.lower() != ".vdb":
@@ -151,7 +153,7 @@ def write_vdb(path, volume: Volume, tolerance: float = 0.0, overwrite: bool = Tr
     if not path.parent.is_dir():
         raise VDBError(f"{path.parent} is not a folder; create it first")
     grids = to_grids(volume, tolerance, shell)
-    with replacing(path) as tmp:
+    with replacing(path, check=lambda tmp: check_vdb(tmp, [g.name for g in grids])) as tmp:
         openvdb_module().write(str(tmp), grids=grids,
                                metadata={"creator": f"volplot {__version__}"})
     n = int(np.prod(volume.shape))

@@ -18,7 +18,6 @@ import os
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -273,24 +272,50 @@ class Volume:
                 f"origin={self.origin}, units={self.units!r}, range={self.value_range})")
 
 
-def as_volume(source, bounds: Bounds | None = None, shape=None, **options) -> Volume:
+def as_volume(source, bounds: Bounds | None = None, shape=None, frame: int | None = None,
+              **options) -> Volume:
     """A Volume from whatever a scientist has: a Volume, an array, a callable f(x, y, z),
-    an expression string, or a path to a .vdb or .npy file.
+    an expression string, or a path to a volume file.
+
+    A time series (a 4-D file, a glob pattern or a list of Volumes) gives the Volume of
+    ``frame``; without ``frame`` it raises :class:`VolumeError` saying how many frames
+    there are (``volplot.load`` returns them all as a list).
 
     >>> as_volume("x*y*z", bounds=((-1, 1),) * 3, shape=(8, 8, 8)).shape
     (8, 8, 8)
     """
-    if isinstance(source, Volume):
-        return source
     if isinstance(source, (str, os.PathLike)) and _looks_like_path(source):
-        return _load_file(Path(source), **options)
+        source = _load_file(source, **options)
+    elif isinstance(source, (str, Volume)) or callable(source):
+        pass
+    elif isinstance(source, (list, tuple)) and source and all(
+            isinstance(v, Volume) for v in source):
+        source = list(source)
+    else:
+        source = Volume.from_array(source, **options)
+    if isinstance(source, list):
+        return _pick_frame(source, frame)
+    if frame not in (None, 0):
+        raise VolumeError(f"frame={frame}: the source is a single volume, not a time series; "
+                          "leave frame out")
     if isinstance(source, str) or callable(source):
         if bounds is None or shape is None:
             raise VolumeError("an expression or function needs bounds=((x0, x1), (y0, y1), "
                               "(z0, z1)) and shape=(nx, ny, nz) to be sampled")
         make = Volume.from_expression if isinstance(source, str) else Volume.from_function
         return make(source, bounds, shape, **options)
-    return Volume.from_array(source, **options)
+    return source
+
+
+def _pick_frame(frames: list[Volume], frame: int | None) -> Volume:
+    n = len(frames)
+    if frame is None:
+        raise VolumeError(f"the source is a time series of {n} frames; pass frame=k "
+                          f"(0 to {n - 1}) to plot one, or use volplot.load() for the list")
+    if not isinstance(frame, (int, np.integer)) or not -n <= frame < n:
+        raise VolumeError(f"frame={frame!r} is not a frame of this {n}-frame time series; "
+                          f"use 0 to {n - 1}")
+    return frames[frame]
 
 
 from .readers import SUFFIXES as _FILE_SUFFIXES  # noqa: E402
@@ -302,7 +327,7 @@ def _looks_like_path(source) -> bool:
         os.sep in text and os.path.exists(text))
 
 
-def _load_file(path: Path, **options) -> Volume:
+def _load_file(path, **options) -> Volume | list[Volume]:
     from .readers import load
 
     return load(path, **options)

@@ -135,13 +135,16 @@ class VOLPLOT_OT_import_volume(bpy.types.Operator, ImportHelper):
     def execute(self, context):
         try:
             volume = readers.load(self.filepath)
-            if isinstance(volume, list):  # a time series: plot its first frame
-                volume = volume[0]
+            frames = len(volume) if isinstance(volume, list) else 1
             volplot.plot(volume, cmap=self.cmap, opacity=self.opacity, scene=context.scene,
-                         name=bpy.path.display_name_from_filepath(self.filepath))
+                         name=bpy.path.display_name_from_filepath(self.filepath),
+                         frame=0 if frames > 1 else None)
         except VolplotError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
+        if frames > 1:
+            self.report({"INFO"}, f"{self.filepath} is a time series of {frames} frames; "
+                                  "showing frame 0")
         return {"FINISHED"}
 
 

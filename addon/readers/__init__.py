@@ -20,8 +20,12 @@ import glob as _glob
 import importlib
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import ReaderError
+
+if TYPE_CHECKING:
+    from ..volume import Volume
 
 _FAMILIES = {
     ".npy": "numpy", ".npz": "numpy", ".raw": "raw", ".bin": "raw", ".vdb": "vdb",
@@ -35,8 +39,9 @@ SUFFIXES = tuple(_FAMILIES)
 _FOLDERS = "folders: a DICOM series, numbered TIFF slices, a .zarr store"
 
 
-def load(path, **options):
-    """A Volume, or a list of Volumes for a glob pattern or 4-D (time series) data.
+def load(path, **options) -> Volume | list[Volume]:
+    """A Volume, or a list of Volumes (frames in order) for a glob pattern or 4-D (time
+    series) data; ``volplot.plot`` and ``as_volume`` take one with ``frame=``.
 
     Glob matches are sorted naturally (``f2`` before ``f10``) and every frame of every
     file is returned in that order.

@@ -112,8 +112,11 @@ def test_cycles_equals_reference(empty_scene, artifacts, name, projection):
     # Measured limit: Cycles' narrowest pixel filter (0.01 px) still moves samples by about
     # 0.01 px, which on a steep silhouette near black (where sRGB's slope is 12.92) can
     # shift a pixel by 2 levels; everywhere else the files agree to 1/255.
+    # Cycles seeds its step jitter per object (the name): over five names the hard-edged
+    # phantom in perspective had 0.08–0.15 % of values at 2 levels, every other scene ≤ 0.07 %.
     new = compat.VERSION >= (5, 0, 0)  # Blender 4.3: up to 0.2 % of values at 2–3 levels
-    assert levels.max() <= (2 if new else 3) and np.mean(levels > 1) <= (1e-3 if new else 3e-3)
+    share = (2e-3 if name == "phantom" else 1e-3) if new else 3e-3
+    assert levels.max() <= (2 if new else 3) and np.mean(levels > 1) <= share
     assert cycles[..., :3].max() > 0.05  # the scene is not empty
 
 

@@ -18,9 +18,10 @@ def test_lit_blob_is_brighter_on_the_lit_side(empty_scene, artifacts):
     back, _, _ = read_material(p.object.data.materials[0])
     assert back.isclose(TransferFunction.from_ramps(tf.to_ramps(), 0, 1, unit_distance=0.05),
                         atol=1e-5)
-    img = p.render("preview", resolution=(48, 48), samples=8,
-                   path=artifacts / "lit.png").rgba[..., :3].mean(axis=2)
-    assert p.scene.cycles.volume_bounces > 0
+    bounces = p.scene.cycles.volume_bounces
+    result = p.render("preview", resolution=(48, 48), samples=8, path=artifacts / "lit.png")
+    img = result.rgba[..., :3].mean(axis=2)
+    assert result.settings.volume_bounces > 0 and p.scene.cycles.volume_bounces == bounces
     lit, shadowed = img[18:30, 28:40].mean(), img[18:30, 8:20].mean()
     assert lit > 2 * shadowed > 0, (lit, shadowed)
 

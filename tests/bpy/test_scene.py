@@ -99,7 +99,7 @@ def test_update_in_place_and_several_volumes(empty_scene):
     b = add_to_scene(blob(16, name="other"), TFS["gray-transparent"], name="b")
     assert a.data.materials[0] != b.data.materials[0]
     again = add_to_scene(blob(), TFS["magma-log"], name="a")
-    assert again == a and len(bpy.data.objects) == 2 and len(a.data.materials) == 1
+    assert again == a and len(empty_scene.objects) == 2 and len(a.data.materials) == 1
     assert read_material(a.data.materials[0])[0].scale == "log"
     assert read_material(b.data.materials[0])[2] == "other"
 

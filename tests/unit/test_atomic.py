@@ -3,6 +3,7 @@
 import pytest
 
 from volplot.atomic import replacing
+from volplot.errors import WriteError
 
 
 def test_the_temporary_path_is_new_and_replaces_the_target(tmp_path):
@@ -30,7 +31,7 @@ def test_a_failed_write_leaves_the_target_and_no_temporary_files(tmp_path):
 def test_a_writer_that_writes_nothing_fails_and_keeps_the_target(tmp_path):
     target = tmp_path / "a.json"
     target.write_text("{}")
-    with pytest.raises(FileNotFoundError), replacing(target):
+    with pytest.raises(WriteError, match="no file.*a.json is unchanged"), replacing(target):
         pass
     assert target.read_text() == "{}"
     assert [p.name for p in tmp_path.iterdir()] == ["a.json"]
