@@ -156,8 +156,9 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
     integral plot: the volume scatters (albedo from the colormap, same σ) the light of a sun
     shining along ``light`` and of the background. ``cull=False`` makes Cycles march the
     full grid instead of skipping what the TF hides (the same image, slower; see
-    volplot.culling). The plot's camera becomes the scene camera and ``resolution`` the
-    scene's resolution; nothing else of the scene changes. A failed call leaves the scene
+    volplot.culling). The plot's camera, framed for ``resolution``, becomes the scene
+    camera; renders of the plot use that resolution, and the scene's own output settings do
+    not change. A failed call leaves the scene
     (and the window's scene) as it was.
     """
     volume = as_volume(source, bounds=bounds, shape=shape, frame=frame, **volume_options)
@@ -170,7 +171,7 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
     window_scene = window.scene if window is not None else None
     before = {kind: set(getattr(bpy.data, kind)) for kind in _CREATED}
     try:
-        scene = new_scene() if empty else (scene or bpy.context.scene)
+        scene = new_scene(resolution=resolution) if empty else (scene or bpy.context.scene)
         obj = add_to_scene(volume, tf, name=name, scene=scene, unit_distance=ud,
                            clip_planes=clip_planes, clip_box=clip_box, mode=mode, cull=cull)
         set_camera(camera, scene)

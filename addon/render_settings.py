@@ -26,7 +26,8 @@ class RenderSettings:
     biased: bool = True
     step_rate: float = 1.0
     volume_bounces: int = 0  # scattering events (lit figures); plots need none
-    resolution: tuple[int, int] | None = None
+    resolution: tuple[int, int] | None = None  # None: the camera's (see scene.camera_frame)
+    max_side: int | None = None  # scale the camera's resolution down to this longest side
     threads: int | None = None  # None: all cores
     device: str | None = None  # CPU | GPU; None: the scene's (the user's choice)
     sampling_pattern: str = "TABULATED_SOBOL"
@@ -54,7 +55,7 @@ PRESETS = {
     "check": RenderSettings("check", samples=1, pixel_filter="GAUSSIAN",
                             filter_width=PIXEL_CENTRE_WIDTH, step_rate=0.25),
     "preview": RenderSettings("preview", samples=4, pixel_filter="GAUSSIAN", filter_width=1.5,
-                              step_rate=2.0, resolution=(256, 256), file_format="PNG",
+                              step_rate=2.0, max_side=256, file_format="PNG",
                               color_depth="8"),
     "publication": RenderSettings("publication", samples=64, pixel_filter="BLACKMAN_HARRIS",
                                   filter_width=1.5, file_format="PNG", color_depth="16"),

@@ -28,6 +28,8 @@ from .volume import Volume
 PROP_KEY = "volplot"
 #: Custom property that tags the camera and light volplot made (one each per scene).
 ROLE_KEY = "volplot_role"
+#: Custom property of volplot's camera: the [width, height, pixel aspect] it was framed for.
+FRAME_KEY = "volplot_frame"
 
 
 # ------------------------------------------------------------------ volume files
@@ -515,12 +517,25 @@ def set_camera(camera, scene=None, name: str = "volplot camera"):
     cam.shift_x, cam.shift_y = camera.shift_x, camera.shift_y
     cam.clip_start, cam.clip_end = camera.clip_start, camera.clip_end
     obj.matrix_world = _to_blender_matrix(camera.matrix_world())
+    w, h = (int(v) for v in camera.resolution)
+    obj[FRAME_KEY] = [w, h, float(camera.pixel_aspect)]
     scene.camera = obj
-    scene.render.resolution_x, scene.render.resolution_y = (int(v) for v in camera.resolution)
-    scene.render.resolution_percentage = 100
-    scene.render.pixel_aspect_x = float(camera.pixel_aspect)
-    scene.render.pixel_aspect_y = 1.0
     return obj
+
+
+def camera_frame(scene=None) -> tuple[int, int, float]:
+    """(width, height, pixel aspect) of the image the scene camera was framed for: the
+    record volplot keeps on its camera (so the scene's own output settings need not
+    change), else the scene's output resolution."""
+    scene = scene or bpy.context.scene
+    cam = scene.camera
+    if cam is not None and FRAME_KEY in cam:
+        w, h, aspect = cam[FRAME_KEY]
+        return int(w), int(h), float(aspect)
+    r = scene.render
+    scale = r.resolution_percentage / 100.0
+    return (int(r.resolution_x * scale), int(r.resolution_y * scale),
+            r.pixel_aspect_x / r.pixel_aspect_y)
 
 
 def _translation(offset) -> np.ndarray:
@@ -537,22 +552,21 @@ def _to_blender_matrix(m):
 
 
 def read_camera(scene=None):
-    """The scene camera as a :class:`volplot.camera.Camera`."""
+    """The scene camera as a :class:`volplot.camera.Camera`, at the resolution it was
+    framed for (:func:`camera_frame`)."""
     from .camera import Camera
 
     scene = scene or bpy.context.scene
     if scene.camera is None:
         raise SceneError("the scene has no camera; add one or pass camera=")
     cam = scene.camera.data
-    r = scene.render
-    scale = r.resolution_percentage / 100.0
+    w, h, aspect = camera_frame(scene)
     return Camera.from_matrix_world(
         np.array(scene.camera.matrix_world),
         projection=cam.type, lens=cam.lens, sensor_width=cam.sensor_width,
         sensor_fit=cam.sensor_fit, ortho_scale=cam.ortho_scale, shift_x=cam.shift_x,
         shift_y=cam.shift_y, clip_start=cam.clip_start, clip_end=cam.clip_end,
-        resolution=(int(r.resolution_x * scale), int(r.resolution_y * scale)),
-        pixel_aspect=r.pixel_aspect_x / r.pixel_aspect_y,
+        resolution=(w, h), pixel_aspect=aspect,
     )
 
 
@@ -560,8 +574,9 @@ def read_camera(scene=None):
 def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings:
     """Set everything the factory settings leave wrong for a plot (see render_settings).
 
-    The device (CPU, CUDA, OptiX, HIP, Metal, oneAPI) is the user's and is left alone unless
-    the settings name one; the world is not touched (renders use a world of their own, see
+    The resolution is the settings' own, else the one the scene camera was framed for
+    (scaled down to ``max_side``). The device (CPU, CUDA, OptiX, HIP, Metal, oneAPI) is the
+    user's and is left alone unless the settings name one; the world is not touched (renders use a world of their own, see
     :func:`use_background`). Renders call this inside :func:`volplot.scene_state.borrowed`,
     so the user's settings come back afterwards; the UI's Apply Render Preset keeps them.
     """
@@ -600,9 +615,15 @@ def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings
         r.threads = settings.threads
     else:
         r.threads_mode = "AUTO"
+    w, h, aspect = camera_frame(scene)
     if settings.resolution:
-        r.resolution_x, r.resolution_y = settings.resolution
-        r.resolution_percentage = 100
+        w, h = settings.resolution
+    elif settings.max_side and max(w, h) > settings.max_side:
+        scale = settings.max_side / max(w, h)
+        w, h = max(1, round(w * scale)), max(1, round(h * scale))
+    r.resolution_x, r.resolution_y = int(w), int(h)
+    r.resolution_percentage = 100
+    r.pixel_aspect_x, r.pixel_aspect_y = float(aspect), 1.0
     return settings
 
 
@@ -627,14 +648,18 @@ def use_background(scene, background, temporary: bool = True):
     return world
 
 
-def new_scene(name: str = "volplot"):
+def new_scene(name: str = "volplot", resolution=None):
     """A new, empty scene for a scripted plot, made the window's scene and returned.
 
     The user's scenes, data, preferences and extensions are untouched (Blender's factory
     reset would disable every extension, volplot included). The new scene is volplot's own,
-    so it keeps the ``publication`` settings and a black background for renders from the UI.
+    so it keeps ``resolution``, the ``publication`` settings and a black background for
+    renders from the UI.
     """
     scene = bpy.data.scenes.new(name)
+    if resolution:
+        scene.render.resolution_x, scene.render.resolution_y = (int(v) for v in resolution)
+        scene.render.resolution_percentage = 100
     apply_settings("publication", scene)
     use_background(scene, (0.0, 0.0, 0.0), temporary=False)
     window = bpy.context.window or next(iter(bpy.context.window_manager.windows), None)

@@ -3,9 +3,13 @@ away, bone white and tissue red as in the reference paper's step-by-step example
 render checked against the reference caster.
 
     .venv/bin/python examples/ct_phantom.py [--out out/ct_phantom.png] [--quick]
+    blender -b --python examples/ct_phantom.py -- [--out out/ct_phantom.png] [--quick]
+
+(the second line inside Blender with the extension installed)
 """
 
 import argparse
+import sys
 
 import numpy as np
 
@@ -31,7 +35,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out/ct_phantom.png")
     ap.add_argument("--quick", action="store_true", help="small and fast (for tests)")
-    args = ap.parse_args()
+    # inside Blender (blender -b --python this.py -- --quick) the script's own arguments
+    # follow '--'
+    args = ap.parse_args(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else None)
     n, size, samples = (40, 64, 4) if args.quick else (128, 512, 32)
     p = volplot.plot(phantom(n), cmap=ct_chest().replace(unit_distance=0.05),
                      clip_planes=[((0, -0.6, 0), (0, 1, 0))],  # keep y ≥ −0.6: no table

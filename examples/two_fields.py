@@ -3,9 +3,13 @@ with the density's boundaries picked out by a gradient-magnitude ramp (a 2-D tra
 function), checked against the reference caster.
 
     .venv/bin/python examples/two_fields.py [--out out/two_fields.png] [--quick]
+    blender -b --python examples/two_fields.py -- [--out out/two_fields.png] [--quick]
+
+(the second line inside Blender with the extension installed)
 """
 
 import argparse
+import sys
 
 import numpy as np
 
@@ -16,7 +20,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out/two_fields.png")
     ap.add_argument("--quick", action="store_true", help="small and fast (for tests)")
-    args = ap.parse_args()
+    # inside Blender (blender -b --python this.py -- --quick) the script's own arguments
+    # follow '--'
+    args = ap.parse_args(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else None)
     n, size, samples = (32, 64, 4) if args.quick else (128, 512, 32)
     bounds = ((-1, 1),) * 3
     density = volplot.Volume.from_expression(

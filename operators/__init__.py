@@ -36,6 +36,14 @@ def _settings(context):
     return context.scene.volplot
 
 
+def _output_resolution(scene) -> tuple[int, int]:
+    """The scene's output size (Output Properties, percentage applied): UI plots are framed
+    for what F12 renders."""
+    r = scene.render
+    return (max(1, r.resolution_x * r.resolution_percentage // 100),
+            max(1, r.resolution_y * r.resolution_percentage // 100))
+
+
 class VOLPLOT_OT_add_expression(bpy.types.Operator):
     """Sample f(x, y, z) on a grid and add it as a volume plot"""
 
@@ -49,6 +57,7 @@ class VOLPLOT_OT_add_expression(bpy.types.Operator):
             w = s.extent
             volplot.plot(s.expression, bounds=((-w, w),) * 3, shape=(s.resolution,) * 3,
                          cmap=s.cmap, opacity=s.opacity, view=s.view, scene=context.scene,
+                         resolution=_output_resolution(context.scene),
                          opacity_from=f"{s.opacity_from}%" if s.opacity_from > 0 else None)
         except VolplotError as exc:
             self.report({"ERROR"}, str(exc))
@@ -137,7 +146,7 @@ class VOLPLOT_OT_import_volume(bpy.types.Operator, ImportHelper):
             volume = readers.load(self.filepath)
             frames = len(volume) if isinstance(volume, list) else 1
             volplot.plot(volume, cmap=self.cmap, opacity=self.opacity, scene=context.scene,
-                         name=bpy.path.display_name_from_filepath(self.filepath),
+                         resolution=_output_resolution(context.scene), name=bpy.path.display_name_from_filepath(self.filepath),
                          frame=0 if frames > 1 else None)
         except VolplotError as exc:
             self.report({"ERROR"}, str(exc))

@@ -2,8 +2,12 @@
 # Run the bpy-tier tests inside a real Blender from Debian (root needed, for debootstrap):
 #   tools/real_blender.sh trixie     # Blender 4.3
 #   tools/real_blender.sh sid        # Blender 5.x
+#   tools/real_blender.sh trixie --as-user
 # The root is cached in ~/.cache/volplot/roots/<suite> ($VOLPLOT_ROOTS); the library and its pure-Python
 # wheels are copied in fresh each run. Extra arguments go to pytest.
+# --as-user instead installs the built zip with `blender --command extension install-file`
+# into a fresh user config and runs tests/user_session.py (the README's blocks and
+# examples/, twice) in that Blender, with no library on sys.path; it prints FACTS.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 suite=${1:?usage: tools/real_blender.sh trixie|sid [pytest args]}
@@ -20,14 +24,24 @@ if [ ! -x "$root/usr/bin/blender" ]; then
 fi
 work=$root/opt/volplot
 rm -rf "$work" && mkdir -p "$work/site" "$work/repo"
-git archive HEAD | tar -x -C "$work/repo"
+git ls-files -z --cached --others --exclude-standard | tar --null -T - -c | tar -x -C "$work/repo"
 cp -r addon "$work/site/volplot"
 .venv/bin/python tools/build.py --validate >/dev/null  # fetches the pinned wheels
 for wheel in wheels/*.whl; do
   python3 -c "import sys, zipfile; zipfile.ZipFile(sys.argv[1]).extractall(sys.argv[2])" \
     "$wheel" "$work/site"
 done
-tests=(tests/bpy/test_fidelity.py tests/bpy/test_scene.py tests/bpy/test_vertical_slice.py
+if [ "${1:-}" = "--as-user" ]; then
+  .venv/bin/python tools/build.py --output-dir "$work/dist" >/dev/null
+  zip=$(cd "$work/dist" && ls volplot-*.zip)
+  user=(env HOME=/opt/volplot/home blender -b)
+  chroot "$root" blender --version 2>/dev/null | head -n 1
+  chroot "$root" "${user[@]}" --command extension install-file -r user_default -e \
+    "/opt/volplot/dist/$zip"
+  exec chroot "$root" "${user[@]}" --python-exit-code 1 --python \
+    /opt/volplot/repo/tests/user_session.py -- /opt/volplot/repo
+fi
+tests=(tests/bpy/test_fidelity.py tests/bpy/test_guest.py tests/bpy/test_scene.py tests/bpy/test_vertical_slice.py
        tests/bpy/test_placement.py tests/bpy/test_labels.py tests/bpy/test_lit.py
        tests/bpy/test_outputs.py tests/bpy/test_culled_render.py tests/bpy/test_workers_bpy.py)
 args=$(python3 -c 'import json, sys; print(json.dumps(sys.argv[1:]))' -q -p no:cacheprovider \

@@ -4,6 +4,8 @@ debootstrap root built and cached by tools/real_blender.sh; needs root)."""
 import subprocess
 from pathlib import Path
 
+from no_harm import assert_no_harm, user_session
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -14,3 +16,12 @@ def test_bpy_tier_passes_in_blender_4_3():
     assert proc.returncode == 0, tail
     assert "Blender 4.3" in proc.stdout + proc.stderr and " passed" in tail, tail
     assert "failed" not in tail.splitlines()[-1], tail
+
+
+def test_installed_zip_runs_readme_and_examples_twice_in_blender_4_3(tmp_path):
+    """`blender --command extension install-file` into a fresh user config, then the
+    README's blocks and examples/ as written, twice in one Blender 4.3 process."""
+    facts = user_session([str(ROOT / "tools" / "real_blender.sh"), "trixie", "--as-user"],
+                         tmp_path, timeout=1800)
+    assert "/4.3/extensions/user_default/volplot/" in facts["volplot_file"]
+    assert_no_harm(facts)

@@ -25,6 +25,7 @@ facts["volplot_is_addon"] = volplot is module.addon
 addon_utils.enable(pkg, default_set=True)  # enabling twice is harmless
 facts["registered_after_second_enable"] = [c.__name__ for c in classes if c.is_registered]
 facts["scene_settings"] = hasattr(bpy.context.scene, "volplot")
+bpy.context.scene.render.resolution_x = bpy.context.scene.render.resolution_y = 24
 settings = bpy.context.scene.volplot
 settings.resolution, settings.opacity_from, settings.cmap = 24, 60.0, "magma"
 facts["add_expression"] = list(bpy.ops.volplot.add_expression())
@@ -41,7 +42,6 @@ for element in ramp.elements:  # a user edit in the shader editor: everything vi
 bpy.context.view_layer.update()  # runs depsgraph_update_post
 meta = json.loads(obj["volplot"])
 facts["full_grid_after_edit"] = meta["culled"] is None and obj.data.filepath == meta["file"]
-bpy.context.scene.render.resolution_x = bpy.context.scene.render.resolution_y = 24
 bpy.context.view_layer.objects.active = obj
 facts["check_render"] = list(bpy.ops.volplot.check_render())
 addon_utils.disable(pkg, default_set=True)

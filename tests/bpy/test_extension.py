@@ -8,21 +8,9 @@ import sys
 import tomllib
 from pathlib import Path
 
-import pytest
-
 import volplot
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-@pytest.fixture(scope="module")
-def built_zip(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("dist")
-    subprocess.run([sys.executable, str(ROOT / "tools" / "build.py"), "--output-dir", str(out)],
-                   check=True, capture_output=True)
-    zips = list(out.glob("volplot-*.zip"))
-    assert len(zips) == 1
-    return zips[0]
 
 
 def test_zip_is_named_by_version_and_excludes_dev_files(built_zip):

@@ -50,7 +50,10 @@ def test_one_hot_voxel_renders_where_it_projects(empty_scene, projection):
     row, col = np.unravel_index(np.argmax(img), img.shape)
     px, py, _ = cam.project(centre[None])
     assert abs(px[0] - col) <= 1 and abs(py[0] - row) <= 1
-    # Blender's own projection of the empty agrees with Camera.project to 1e-4 px
+    # Blender's own projection of the empty (at the scene's output size, set to the
+    # camera's here) agrees with Camera.project to 1e-4 px
+    r = bpy.context.scene.render
+    r.resolution_x, r.resolution_y, r.resolution_percentage = (*cam.resolution, 100)
     ndc = world_to_camera_view(bpy.context.scene, bpy.context.scene.camera, empty.location)
     w, h = cam.resolution
     np.testing.assert_allclose([ndc.x * w - 0.5, (1 - ndc.y) * h - 0.5], [px[0], py[0]],
@@ -74,7 +77,9 @@ def test_blender_camera_reads_back_equal_and_projects_alike(empty_scene, fit, pr
     rng = np.random.default_rng(0)
     points = rng.uniform(-1, 1, (20, 3))
     px, py, _ = cam.project(points)
-    scene = bpy.context.scene
+    scene = bpy.context.scene  # Blender projects at the scene's output size: the camera's
+    scene.render.resolution_x, scene.render.resolution_y = cam.resolution
+    scene.render.resolution_percentage = 100
     for p, x, y in zip(points, px, py):
         ndc = world_to_camera_view(scene, scene.camera, Vector(p))
         np.testing.assert_allclose([ndc.x * 80 - 0.5, (1 - ndc.y) * 50 - 0.5], [x, y],
