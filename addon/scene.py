@@ -576,9 +576,10 @@ def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings
 
     The resolution is the settings' own, else the one the scene camera was framed for
     (scaled down to ``max_side``). The device (CPU, CUDA, OptiX, HIP, Metal, oneAPI) is the
-    user's and is left alone unless the settings name one; the world is not touched (renders use a world of their own, see
-    :func:`use_background`). Renders call this inside :func:`volplot.scene_state.borrowed`,
-    so the user's settings come back afterwards; the UI's Apply Render Preset keeps them.
+    user's and is left alone unless the settings name one; the world is not touched
+    (renders use a world of their own, see :func:`use_background`). Renders call this
+    inside :func:`volplot.scene_state.borrowed`, so the user's settings come back
+    afterwards; the UI's Apply Render Preset keeps them.
     """
     settings = preset(settings)
     scene = scene or bpy.context.scene

@@ -146,7 +146,8 @@ class VOLPLOT_OT_import_volume(bpy.types.Operator, ImportHelper):
             volume = readers.load(self.filepath)
             frames = len(volume) if isinstance(volume, list) else 1
             volplot.plot(volume, cmap=self.cmap, opacity=self.opacity, scene=context.scene,
-                         resolution=_output_resolution(context.scene), name=bpy.path.display_name_from_filepath(self.filepath),
+                         resolution=_output_resolution(context.scene),
+                         name=bpy.path.display_name_from_filepath(self.filepath),
                          frame=0 if frames > 1 else None)
         except VolplotError as exc:
             self.report({"ERROR"}, str(exc))
