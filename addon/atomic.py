@@ -56,7 +56,11 @@ def replacing(path, check=None):
                                  f"{'an empty file' if tmp.is_file() else 'no file'} "
                                  f"({_space(path.parent)}); {path.name} is unchanged")
             if check is not None:
-                check(tmp)
+                try:
+                    check(tmp)
+                except WriteError as exc:
+                    raise WriteError(f"could not write {path}: {exc}; {path.name} is "
+                                     "unchanged") from None
             if path.exists():
                 shutil.copymode(path, tmp)  # the replaced file keeps its permissions
             os.replace(tmp, path)
@@ -71,10 +75,10 @@ def replacing(path, check=None):
             tmp.unlink(missing_ok=True)
 
 
-def incomplete(path, what: str) -> WriteError:
-    """The error for a temporary file that a check found incomplete."""
-    return WriteError(f"{what} was written incompletely ({_space(Path(path).parent)}); the "
-                      "file it was to replace is unchanged")
+def incomplete(path) -> WriteError:
+    """The error for a file that a check found incomplete (:func:`replacing` adds which
+    target it was for)."""
+    return WriteError(f"the file was written incompletely ({_space(Path(path).parent)})")
 
 
 def _cause(folder: Path) -> str:

@@ -78,13 +78,24 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
             start = time.perf_counter()
             bpy.ops.render.render(write_still=True, scene=scene.name)
             seconds = time.perf_counter() - start
-            if not exr.exists():
-                raise RenderError(f"Cycles wrote no image to {exr}")
+            _check_render_file(exr, scene.render)
             rgba = read_exr(exr)
             files = [_save(scene, settings, p, rgba.shape) for p in paths]
     finally:
         shutil.rmtree(tmpdir, ignore_errors=True)
     return RenderResult(rgba=rgba, seconds=seconds, settings=settings, files=files)
+
+
+def _check_render_file(exr: Path, r) -> None:
+    """Cycles' image must be whole before Blender reads it (a truncated EXR can crash
+    Blender's reader): a full temporary folder is an error that says so."""
+    if not exr.exists():
+        raise RenderError(f"Cycles wrote no image to {exr}")
+    try:
+        check_image(exr, r.resolution_x, r.resolution_y)
+    except WriteError as exc:
+        raise RenderError(f"Cycles could not write its image to {exr.parent}: {exc}; free "
+                          "space there or point TMPDIR at a folder with room") from None
 
 
 def _resolve(settings, resolution, samples, changes) -> RenderSettings:

@@ -21,7 +21,7 @@ Each raises :class:`volplot.errors.WriteError` (via ``volplot.atomic.incomplete`
 >>> check_json(p)
 Traceback (most recent call last):
 ...
-volplot.errors.WriteError: t.json was written incompletely ...
+volplot.errors.WriteError: the file was written incompletely ...
 """
 
 from __future__ import annotations
@@ -83,9 +83,9 @@ def check_vdb(path, names=None) -> None:
                 found.append(name)
                 f.seek(end)
     except (_ShortFileError, struct.error, OSError):
-        raise incomplete(path, path.name) from None
+        raise incomplete(path) from None
     if end != size or (names is not None and found != list(names)):
-        raise incomplete(path, path.name)
+        raise incomplete(path)
 
 
 def check_image(path, width: int, height: int) -> None:
@@ -98,7 +98,7 @@ def check_image(path, width: int, height: int) -> None:
     except (_ShortFileError, struct.error, OSError, ValueError):
         ok = False
     if not ok:
-        raise incomplete(path, path.name)
+        raise incomplete(path)
 
 
 def check_json(path) -> None:
@@ -106,7 +106,7 @@ def check_json(path) -> None:
     try:
         json.loads(Path(path).read_text(encoding="utf-8"))
     except (ValueError, OSError):
-        raise incomplete(path, Path(path).name) from None
+        raise incomplete(path) from None
 
 
 def _png_whole(path: Path, width: int, height: int) -> bool:

@@ -8,7 +8,7 @@ from PIL import Image
 
 import volplot
 from volplot.colorspace import linear_to_srgb
-from volplot.errors import RenderError
+from volplot.errors import RenderError, WriteError
 
 
 def read_uint16(path) -> np.ndarray:
@@ -72,3 +72,51 @@ def test_white_background_equals_transparent_composited_over_white(gaussian_plot
     composited = clear[..., :3] + (1 - clear[..., 3:]) * 1.0
     np.testing.assert_allclose(over_white[..., :3], composited, atol=2e-4)
     assert clear[..., 3].max() > 0.3 and clear[0, 0, 3] == 0
+
+
+@pytest.mark.parametrize("suffix", [".png", ".exr", ".tif"])
+def test_a_full_disk_keeps_the_old_image(gaussian_plot, full_disk, suffix, monkeypatch):
+    """Blender's image writer on a full disk: a WriteError naming the file; the old image
+    is intact byte for byte and no temporary file is left."""
+    target = full_disk.folder / f"figure{suffix}"
+    volplot.render("check", resolution=(8, 6), paths=[target])
+    good = target.read_bytes()
+    full_disk.fill(free=4 << 10)
+    save = volplot.cycles._save
+
+    def save_on_a_full_disk(*args):  # the limit (without a tmpfs) holds for the writer only
+        with full_disk.limit(4 << 10):
+            return save(*args)
+
+    monkeypatch.setattr(volplot.cycles, "_save", save_on_a_full_disk)
+    with pytest.raises(WriteError, match=f"figure\\{suffix}"):
+        volplot.render("check", resolution=(120, 90), paths=[target], color_depth="16")
+    assert target.read_bytes() == good
+    assert sorted(p.name for p in full_disk.folder.iterdir()) == sorted(
+        {target.name, "filler"} & {p.name for p in full_disk.folder.iterdir()})
+
+
+def test_every_written_image_passes_its_check(gaussian_plot, tmp_path):
+    """The checks that guard the rename accept what Blender writes whole, and refuse the
+    same file cut short by one byte."""
+    from volplot.file_checks import check_image
+
+    for suffix in (".png", ".exr", ".tif"):
+        path = tmp_path / f"a{suffix}"
+        volplot.render("check", resolution=(40, 30), paths=[path])
+        check_image(path, 40, 30)
+        cut = tmp_path / f"cut{suffix}"
+        cut.write_bytes(path.read_bytes()[:-1])
+        with pytest.raises(WriteError):
+            check_image(cut, 40, 30)
+
+
+def test_a_full_temporary_folder_is_a_clear_error(gaussian_plot, full_disk, monkeypatch):
+    """Cycles' own image goes to the temporary folder; cut short there, it is refused
+    before Blender reads it (Blender 5.0's EXR reader crashes on a truncated file)."""
+    import tempfile
+
+    full_disk.fill(free=4 << 10)
+    monkeypatch.setattr(tempfile, "tempdir", str(full_disk.folder))
+    with full_disk.limit(4 << 10), pytest.raises(RenderError, match="could not write its image"):
+        volplot.render("check", resolution=(120, 90))
