@@ -287,6 +287,9 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
                  cull: bool = True):
     """Add (or update in place) a Volume object rendered through a TransferFunction.
 
+    The object is updated in place when this scene holds a volplot volume of that ``name``;
+    otherwise a new one is made (Blender adds a suffix if the name is taken).
+
     The .vdb is written once per content (hashed). The object has an identity transform
     (spacing and origin live in the grid transform), full precision, clipping 0, object space.
     With ``cull`` Cycles reads a second grid in which voxels the TF can never show are
@@ -305,9 +308,6 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     volume = with_required_fields(volume, tf)
     path = grid_file(volume, folder)
     obj = _scene_object(scene, name)
-    if obj is not None and obj.type != "VOLUME":
-        raise SceneError(f"object {name!r} exists and is a {obj.type}, not a volume; "
-                         "pass another name")
     data = obj.data if obj is not None else bpy.data.volumes.new(name)
     data.render.precision = "FULL"
     data.render.clipping = 0.0
@@ -338,14 +338,11 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
 
 
 def _scene_object(scene, name: str):
-    """The object of ``scene`` that volplot made under ``name`` (Blender may have suffixed
-    the name when another scene has one), or None: objects of other scenes are never
-    touched."""
-    obj = scene.objects.get(name)
-    if obj is not None:
-        return obj
-    return next((o for o in scene.objects if o.get(PROP_KEY) is not None and o.type == "VOLUME"
-                 and _plot_info(o).get("name") == name), None)
+    """The volume object of ``scene`` that volplot made under ``name`` (Blender suffixes the
+    name when another object has it), or None. The user's own objects, and those of other
+    scenes, are never touched: a plot beside them gets a new object."""
+    return next((o for o in scene.objects if o.type == "VOLUME" and PROP_KEY in o
+                 and _plot_info(o).get("name", o.name) == name), None)
 
 
 def _scene_role(scene, role: str):

@@ -231,3 +231,17 @@ def test_a_lit_plot_refuses_check_and_keeps_its_mode(empty_scene):
     emission = volplot.plot("exp(-6*(x*x + y*y + z*z))", shape=(16, 16, 16),
                             resolution=(16, 16), empty=True)
     assert volplot.Plot.from_object(emission.object).mode == "emission"
+
+
+def test_the_users_own_objects_are_never_taken_over(empty_scene):
+    mesh = bpy.data.objects.new("density", bpy.data.meshes.new("m"))
+    empty_scene.collection.objects.link(mesh)
+    user_volume = bpy.data.objects.new("blob", bpy.data.volumes.new("blob"))
+    empty_scene.collection.objects.link(user_volume)
+    user_volume.data.filepath = "/data/user/blob.vdb"
+    p = volplot.plot("x*y*z", shape=(8, 8, 8), resolution=(8, 8))
+    q = volplot.plot("x*y*z", shape=(8, 8, 8), resolution=(8, 8), name="blob")
+    assert p.object != mesh and q.object != user_volume
+    assert mesh.type == "MESH" and user_volume.data.filepath == "/data/user/blob.vdb"
+    again = volplot.plot("x+y", shape=(8, 8, 8), resolution=(8, 8), name="blob")
+    assert again.object == q.object  # volplot's own plot of that name is updated in place
