@@ -311,8 +311,12 @@ class Camera:
 
     @classmethod
     def frame(cls, bounds, view: str = "iso", projection: str = "ORTHO", margin: float = 0.05,
-              resolution=(512, 512), lens: float = 50.0, **intrinsics) -> Camera:
+              resolution=(512, 512), lens: float = 50.0, points=None, **intrinsics) -> Camera:
         """A camera that shows the whole box ``bounds`` (2, 3) with ``margin`` to spare.
+
+        With ``points`` (N, 3), the camera still looks at the box centre but fits those
+        points instead of the box corners (a tighter frame: volplot.plot passes the corners
+        of the blocks the transfer function shows).
 
         ``view`` names where the camera looks FROM towards the box centre: '+x', '-x', '+y',
         '-y', '+z', '-z', 'iso' (from the (1, 1, 1) direction), 'figure' (a three-quarter
@@ -328,7 +332,7 @@ class Camera:
         """
         d, up = _view(view)
         return _fit(bounds, [_unit(d, "view")], up, projection, margin, resolution, lens,
-                    intrinsics)[0]
+                    intrinsics, points)[0]
 
 
 def turntable(camera_or_bounds, n_frames: int, axis: str = "z", **frame_kwargs) -> list[Camera]:
@@ -374,8 +378,10 @@ def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
     return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * (k @ k)
 
 
-def _fit(bounds, directions, ups, projection, margin, resolution, lens, intrinsics):
-    """Cameras looking at the box centre from ``directions``, all at one common fit."""
+def _fit(bounds, directions, ups, projection, margin, resolution, lens, intrinsics,
+         points=None):
+    """Cameras looking at the box centre from ``directions``, all at one common fit of the
+    box corners (or of ``points``)."""
     b = np.asarray(bounds, float)
     if b.shape != (2, 3) or not np.all(np.isfinite(b)):
         raise CameraError(f"bounds must be ((xmin, ymin, zmin), (xmax, ymax, zmax)), "
@@ -389,6 +395,8 @@ def _fit(bounds, directions, ups, projection, margin, resolution, lens, intrinsi
         raise CameraError(f"margin {margin!r} must be in [0, 0.5)")
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
                         for z in (lo[2], hi[2])]) - centre
+    if points is not None:
+        corners = np.asarray(points, float).reshape(-1, 3) - centre
     ups = [ups] * len(directions) if np.ndim(ups) == 1 else ups
     probe = [Camera(position=tuple(centre + d), target=tuple(centre), up=tuple(u),
                     projection=projection, lens=lens, resolution=resolution, **intrinsics)

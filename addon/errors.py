@@ -40,3 +40,8 @@ class ReaderError(VolplotError, ValueError):
 class WriteError(VolplotError, OSError):
     """A file that could not be written whole (full disk, read-only folder, no permission);
     the file it was to replace is left as it was."""
+
+
+class ProvenanceError(VolplotError, ValueError):
+    """A provenance sidecar or embedded recipe that is missing, malformed or from a newer
+    volplot, or an input that changed since the output was made."""

@@ -11,6 +11,7 @@ kilobytes, not the voxels or pixels:
 - ``.exr`` (single-part scan lines, as Blender writes them): the data window and the last
   chunk of the offset table, which must end where the file ends.
 - ``.tif``: every strip or tile of the first page lies inside the file.
+- ``.pdf``: the header and the closing ``%%EOF``; ``.svg``: the XML parses.
 - ``.json``: the text parses.
 
 Each raises :class:`volplot.errors.WriteError` (via ``volplot.atomic.incomplete``).
@@ -88,13 +89,15 @@ def check_vdb(path, names=None) -> None:
         raise incomplete(path)
 
 
-def check_image(path, width: int, height: int) -> None:
-    """The PNG, EXR or TIFF at ``path`` is whole (and, for PNG and EXR, width × height)."""
+def check_image(path, width: int | None = None, height: int | None = None) -> None:
+    """The PNG, EXR, TIFF, PDF or SVG at ``path`` is whole (and, for the raster formats,
+    ``width`` × ``height`` where given)."""
     path = Path(path)
     suffix = path.suffix.lower()
     try:
         ok = {".png": _png_whole, ".exr": _exr_whole, ".tif": _tiff_whole,
-              ".tiff": _tiff_whole}[suffix](path, width, height)
+              ".tiff": _tiff_whole, ".pdf": _pdf_whole, ".svg": _svg_whole}[suffix](
+            path, width, height)
     except (_ShortFileError, struct.error, OSError, ValueError):
         ok = False
     if not ok:
@@ -114,9 +117,30 @@ def _png_whole(path: Path, width: int, height: int) -> bool:
         head = f.read(24)
         f.seek(-len(_PNG_END), os.SEEK_END)
         tail = f.read()
-    w, h = struct.unpack(">II", head[16:24])
-    return head[:8] == _PNG_MAGIC and head[12:16] == b"IHDR" and (w, h) == (width, height) \
-        and tail == _PNG_END
+    size = struct.unpack(">II", head[16:24])
+    return head[:8] == _PNG_MAGIC and head[12:16] == b"IHDR" and tail == _PNG_END \
+        and _size_ok(size, width, height)
+
+
+def _size_ok(size, width, height) -> bool:
+    return width is None or tuple(size) == (width, height)
+
+
+def _pdf_whole(path: Path, width, height) -> bool:
+    with open(path, "rb") as f:
+        head = f.read(5)
+        f.seek(max(0, os.path.getsize(path) - 1024))
+        tail = f.read()
+    return head == b"%PDF-" and b"%%EOF" in tail
+
+
+def _svg_whole(path: Path, width, height) -> bool:
+    import xml.etree.ElementTree as ET
+
+    try:
+        return ET.parse(path).getroot().tag.endswith("svg")
+    except ET.ParseError:
+        return False
 
 
 def _exr_whole(path: Path, width: int, height: int) -> bool:
@@ -143,7 +167,7 @@ def _exr_whole(path: Path, width: int, height: int) -> bool:
         (last,) = struct.unpack("<q", take(8))
         f.seek(last)
         _y, n = struct.unpack("<ii", take(8))
-    return (x1 - x0 + 1, y1 - y0 + 1) == (width, height) and last + 8 + n == size
+    return _size_ok((x1 - x0 + 1, y1 - y0 + 1), width, height) and last + 8 + n == size
 
 
 def _c_string(take) -> bytes:
@@ -161,4 +185,4 @@ def _tiff_whole(path: Path, width: int, height: int) -> bool:
         page = tif.pages.first
         ends = [o + n for o, n in zip(page.dataoffsets, page.databytecounts)]
         return bool(ends) and max(ends) <= size and all(n > 0 for n in page.databytecounts) \
-            and page.shape[:2] == (height, width)
+            and _size_ok(page.shape[1::-1], width, height)

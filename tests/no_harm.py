@@ -35,3 +35,14 @@ def assert_no_harm(facts: dict) -> None:
     assert len(facts["rounds"]) == 2 and all("rmse" in r["readme0"] for r in facts["rounds"])
     assert facts["images"] and all(size > 0 for size in facts["images"])
     assert facts["figure.png"] > 0 and facts["blob.png"] > 0
+    # matplotlib comes with the extension: its copy is among the bundled wheels, and a real
+    # Blender (which has none of its own) imports that copy; a tiny figure saves as PDF
+    mpl = facts["matplotlib"]
+    assert "error" not in mpl, mpl["error"]
+    assert mpl["bundled"] and all("/extensions/" in p and ".local" in p
+                                  for p in mpl["bundled"]), mpl
+    if not facts["bpy_module"]:
+        assert "/extensions/" in mpl["file"] and ".local" in mpl["file"], mpl["file"]
+        assert mpl["file"].startswith(mpl["bundled"][0]), mpl
+    assert mpl["agg_shape"] == [150, 200, 4], mpl
+    assert mpl["pdf"] > 0 and mpl["pdf_header"] == "%PDF", mpl

@@ -116,4 +116,29 @@ facts["user_scenes_after"] = user_scene_state()
 facts["user_resolution_after"] = [user_scene.render.resolution_x,
                                   user_scene.render.resolution_y]
 facts["user_filepath_after"] = user_scene.render.filepath
+
+# matplotlib, which Blender lacks, from the extension's bundled wheels: a tiny figure drawn
+# with Agg and saved as PDF. The bpy module (no binary path) may import .venv's copy first.
+facts["bpy_module"] = not bpy.app.binary_path
+mpl = facts["matplotlib"] = {
+    "bundled": [str(d / "matplotlib") for d in wheel_dirs if (d / "matplotlib").is_dir()]}
+try:
+    import matplotlib
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    mpl["file"] = matplotlib.__file__
+    mpl["deps"] = {name: getattr(importlib.import_module(name), "__file__", None)
+                   for name in ("kiwisolver", "contourpy", "PIL", "numpy")}
+    fig = Figure(figsize=(2, 1.5))
+    fig.add_subplot().plot([0, 1])
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    mpl["agg_shape"] = list(memoryview(canvas.buffer_rgba()).shape)
+    fig.savefig("out/mpl.pdf")
+    pdf = work / "out" / "mpl.pdf"
+    mpl["pdf"] = pdf.stat().st_size
+    mpl["pdf_header"] = pdf.read_bytes()[:4].decode("latin-1")
+except Exception:  # ImportError where the wheels are missing
+    mpl["error"] = traceback.format_exc()[-1500:]
 print("FACTS " + json.dumps(facts))

@@ -1,7 +1,11 @@
-"""Build the extension zip: fetch the pinned wheels the manifest lists, validate, build.
+"""Build the extension zips: fetch the pinned wheels the manifest lists, validate, build.
 
-    .venv/bin/python tools/build.py            # → dist/volplot-<version>.zip
+    .venv/bin/python tools/build.py            # → dist/volplot-<version>-<platform>.zip
     .venv/bin/python tools/build.py --validate # only Blender's manifest validator
+
+One zip per platform of the manifest's ``platforms`` (``linux_x64``, ``windows_x64``,
+``macos_arm64``, ``macos_x64``), each holding the pure-Python wheels and that platform's
+binary ones only (Blender's ``build --split-platforms``).
 """
 
 from __future__ import annotations
@@ -17,7 +21,9 @@ import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-WHEEL = re.compile(r"^(?P<name>[A-Za-z0-9_.]+)-(?P<version>[^-]+)-")
+OLDEST_PYTHON_MINOR = "11"  # Blender 4.2 (blender_version_min): a py3 wheel must install there
+WHEEL = re.compile(r"^(?P<name>[A-Za-z0-9_.]+)-(?P<version>[^-]+)(-[0-9][^-]*)?"
+                   r"-(?P<python>[^-]+)-(?P<abi>[^-]+)-(?P<platform>[^-]+)\.whl$")
 
 
 def blender_ext() -> str:
@@ -33,19 +39,37 @@ def blender_ext() -> str:
     return found[0]
 
 
+def pip_target(filename: str) -> list[str]:
+    """``pip download`` arguments that select exactly this wheel file, whatever machine runs
+    the build: name==version and the wheel's own tags (python, ABI, platforms)."""
+    m = WHEEL.match(filename)
+    if m is None:
+        sys.exit(f"tools/build.py: cannot read name, version and tags from wheel {filename}")
+    pythons = m["python"].split(".")  # e.g. cp311, py3, py2.py3
+    versions = [t[2:] for t in pythons if t[:2] in ("cp", "py") and t[2:3] == "3"]
+    if not versions:
+        sys.exit(f"tools/build.py: no Python 3 tag in wheel {filename}")
+    version = max(versions, key=len)  # "311" → 3.11; "3" → Blender 4.2's Python, 3.11
+    args = ["--python-version", "3." + (version[1:] or OLDEST_PYTHON_MINOR),
+            "--implementation", "cp" if all(t.startswith("cp") for t in pythons) else "py"]
+    for abi in m["abi"].split("."):
+        args += ["--abi", abi]
+    for platform in m["platform"].split("."):  # manylinux2014_x86_64.manylinux_2_17_x86_64
+        args += ["--platform", platform]
+    return [*args, f"{m['name']}=={m['version']}"]
+
+
 def fetch_wheels() -> None:
-    """Download each wheel the manifest names (exact version) into wheels/ if missing."""
+    """Download each wheel the manifest names (exact version, its own platform and Python
+    tags) into wheels/ if missing."""
     manifest = tomllib.loads((ROOT / "blender_manifest.toml").read_text())
     for rel in manifest.get("wheels", []):
         path = ROOT / rel
         if path.exists():
             continue
-        m = WHEEL.match(path.name)
-        if m is None:
-            sys.exit(f"tools/build.py: cannot read name and version from wheel {path.name}")
         subprocess.run([sys.executable, "-m", "pip", "download", "-q", "--no-deps",
-                        "--only-binary=:all:", f"{m['name']}=={m['version']}", "-d",
-                        str(path.parent)], check=True)
+                        "--only-binary=:all:", *pip_target(path.name), "-d", str(path.parent)],
+                       check=True)
         if not path.exists():
             sys.exit(f"tools/build.py: pip did not produce {path}")
 
@@ -63,7 +87,11 @@ def main(argv=None) -> None:
     run("validate", str(ROOT))
     if not args.validate:
         Path(args.output_dir).mkdir(parents=True, exist_ok=True)
-        run("build", "--source-dir", str(ROOT), "--output-dir", args.output_dir)
+        run("build", "--split-platforms", "--source-dir", str(ROOT), "--output-dir",
+            args.output_dir)
+        version = tomllib.loads((ROOT / "blender_manifest.toml").read_text())["version"]
+        for zip_path in sorted(Path(args.output_dir).glob(f"volplot-{version}-*.zip")):
+            print(f"{zip_path}: {zip_path.stat().st_size / 2**20:.1f} MiB")
 
 
 if __name__ == "__main__":

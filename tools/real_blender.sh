@@ -27,13 +27,13 @@ rm -rf "$work" && mkdir -p "$work/site" "$work/repo"
 git ls-files -z --cached --others --exclude-standard | tar --null -T - -c | tar -x -C "$work/repo"
 cp -r addon "$work/site/volplot"
 .venv/bin/python tools/build.py --validate >/dev/null  # fetches the pinned wheels
-for wheel in wheels/*.whl; do
+for wheel in wheels/*-none-any.whl wheels/*-cp313-*manylinux*x86_64*.whl; do  # this Blender's
   python3 -c "import sys, zipfile; zipfile.ZipFile(sys.argv[1]).extractall(sys.argv[2])" \
     "$wheel" "$work/site"
 done
 if [ "${1:-}" = "--as-user" ]; then
   .venv/bin/python tools/build.py --output-dir "$work/dist" >/dev/null
-  zip=$(cd "$work/dist" && ls volplot-*.zip)
+  zip=$(cd "$work/dist" && ls volplot-*-linux_x64.zip)  # one zip per platform
   user=(env HOME=/opt/volplot/home blender -b)
   chroot "$root" blender --version 2>/dev/null | head -n 1
   chroot "$root" "${user[@]}" --command extension install-file -r user_default -e \

@@ -19,10 +19,11 @@ def empty_scene():
 
 @pytest.fixture(scope="session")
 def built_zip(tmp_path_factory) -> Path:
-    """The extension zip, built by tools/build.py as a release is."""
+    """The extension zip a Linux x86-64 user installs, built by tools/build.py as a release
+    is (one zip per platform: ``volplot-<version>-linux_x64.zip`` and its siblings)."""
     out = tmp_path_factory.mktemp("dist")
     subprocess.run([sys.executable, str(ROOT / "tools" / "build.py"), "--output-dir", str(out)],
                    check=True, capture_output=True)
-    zips = list(out.glob("volplot-*.zip"))
-    assert len(zips) == 1
+    zips = list(out.glob("volplot-*-linux_x64.zip"))
+    assert len(zips) == 1, sorted(p.name for p in out.iterdir())
     return zips[0]

@@ -43,7 +43,19 @@ bpy.context.view_layer.update()  # runs depsgraph_update_post
 meta = json.loads(obj["volplot"])
 facts["full_grid_after_edit"] = meta["culled"] is None and obj.data.filepath == meta["file"]
 bpy.context.view_layer.objects.active = obj
+scene = bpy.context.scene
+
+
+def user_settings():
+    r, c = scene.render, scene.cycles
+    return [r.resolution_x, r.resolution_y, r.filepath, r.image_settings.file_format,
+            c.samples, c.pixel_filter_type, c.filter_width, c.device,
+            scene.view_settings.view_transform, scene.world and scene.world.name]
+
+
+facts["settings_before_check"] = user_settings()
 facts["check_render"] = list(bpy.ops.volplot.check_render())
+facts["settings_after_check"] = user_settings()
 addon_utils.disable(pkg, default_set=True)
 facts["registered_after_disable"] = [c.__name__ for c in classes if c.is_registered]
 facts["volplot_after_disable"] = "volplot" in sys.modules and sys.modules["volplot"] is module.addon

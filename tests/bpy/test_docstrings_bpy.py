@@ -5,7 +5,7 @@ import importlib
 
 import pytest
 
-MODULES = ["scene", "cycles", "plotting"]
+MODULES = ["scene", "cycles", "plotting", "scene_state"]
 
 
 @pytest.mark.parametrize("name", MODULES)

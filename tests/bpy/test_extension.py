@@ -16,11 +16,58 @@ ROOT = Path(__file__).resolve().parents[2]
 def test_zip_is_named_by_version_and_excludes_dev_files(built_zip):
     import zipfile
 
-    assert built_zip.name == f"volplot-{volplot.__version__}.zip"
+    assert built_zip.name == f"volplot-{volplot.__version__}-linux_x64.zip"
     names = zipfile.ZipFile(built_zip).namelist()
     assert "blender_manifest.toml" in names and "__init__.py" in names
     assert any(n.startswith("wheels/cmap-") for n in names)
     assert not [n for n in names if n.split("/")[0] in ("tests", "bench", "docs", ".ci", "tools")]
+
+
+def _blender_ext():
+    """Blender's own extension tool (its wheel-platform and manifest rules)."""
+    import importlib.util
+
+    def load(name, path):
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+
+    build = load("volplot_tools_build", ROOT / "tools" / "build.py")
+    return load("blender_ext", build.blender_ext())
+
+
+def test_linux_zip_bundles_matplotlib_for_python_3_11_and_3_13_only(built_zip):
+    """One zip per platform; the Linux x86-64 one holds matplotlib and its compiled
+    dependencies for Blender's Python 3.11 and 3.13, no other platform's wheels, no numpy."""
+    import zipfile
+
+    ext = _blender_ext()
+    version = volplot.__version__
+    assert sorted(p.name for p in built_zip.parent.glob("volplot-*.zip")) == [
+        f"volplot-{version}-{p}.zip"
+        for p in ("linux_x64", "macos_arm64", "macos_x64", "windows_x64")]
+    archive = zipfile.ZipFile(built_zip)
+    wheels = [n.removeprefix("wheels/") for n in archive.namelist() if n.startswith("wheels/")]
+    binary = [w for w in wheels if not w.endswith("-any.whl")]
+    for name in ("matplotlib", "kiwisolver", "contourpy", "pillow"):
+        for tag in ("cp311", "cp313"):
+            found = [w for w in binary if w.startswith(f"{name}-") and f"-{tag}-{tag}-" in w]
+            assert len(found) == 1 and "manylinux" in found[0], (name, tag, binary)
+            assert found[0].endswith("_x86_64.whl"), found
+    assert len(binary) == 8, binary
+    for wheel in binary:  # Blender's own reading of each wheel's platform tag
+        assert ext.blender_platforms_from_wheel_platform(
+            wheel.removesuffix(".whl").split("-")[-1]) == ["linux-x64"], wheel
+    assert not [w for w in wheels if w.lower().startswith("numpy-")]
+    assert {"fonttools", "cycler", "pyparsing", "python_dateutil", "packaging"} <= {
+        w.split("-")[0] for w in wheels}
+    assert any(w.startswith("fonttools-") and w.endswith("-py3-none-any.whl") for w in wheels)
+    manifest = tomllib.loads(archive.read("blender_manifest.toml").decode())
+    ext.pkg_manifest_dict_apply_build_generated_table(manifest)  # as Blender reads it
+    assert manifest["platforms"] == ["linux-x64"]
+    assert sorted(manifest["wheels"]) == sorted(f"./wheels/{w}" for w in wheels)
+    assert built_zip.stat().st_size < 60 * 2**20  # about 45 MiB: the wheels as PyPI serves them
 
 
 def test_manifest_version_matches_library():
@@ -50,6 +97,7 @@ def test_install_enable_twice_and_disable(built_zip, tmp_path):
     assert facts["add_expression"] == ["FINISHED"]
     assert facts["ui_plot_alpha_at_vmin"] == 0.0 and facts["ui_plot_alpha_at_vmax"] > 0.99
     assert facts["check_render"] == ["FINISHED"]
+    assert facts["settings_after_check"] == facts["settings_before_check"]  # nothing to undo
     # the panel's plot reads a culled grid; an edit that shows culled values switches
     # Cycles back to the full grid through the depsgraph handler, removed on disable
     assert facts["culled"] and facts["guard_registered"]

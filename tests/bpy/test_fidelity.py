@@ -99,7 +99,9 @@ def srgb8(linear):
 def test_cycles_equals_reference(empty_scene, artifacts, name, projection):
     make, bound = SCENES[name]
     volume, tf, extra = make()
-    p = plot(volume, cmap=tf, view="iso", projection=projection, resolution=RES, **extra)
+    # fit="grid": the views these bounds were measured at (the whole array box)
+    p = plot(volume, cmap=tf, view="iso", projection=projection, resolution=RES, fit="grid",
+             **extra)
     png = artifacts / "cycles.png"
     cycles = p.render("check", path=png, color_depth="8").rgba
     reference = p.reference(step=FINE * min(volume.spacing), early_termination=1.0)
@@ -124,7 +126,7 @@ def test_border_trap_needs_the_active_shell(empty_scene, tmp_path):
     """Without the one-voxel active shell Cycles drops the fall-off of data touching the
     array border (design.md); with it (what add_to_scene writes) the images agree."""
     volume, tf, _ = corner_cube()
-    p = plot(volume, cmap=tf, view="-x", projection="ORTHO", resolution=(32, 32))
+    p = plot(volume, cmap=tf, view="-x", projection="ORTHO", resolution=(32, 32), fit="grid")
     reference = p.reference(step=FINE * min(volume.spacing), early_termination=1.0)
     good = compare(p.render("check").rgba, reference, ignore_alpha=True)
     bare = tmp_path / "bare.vdb"

@@ -111,7 +111,7 @@ def facts(tmp_path_factory) -> dict:
     build = subprocess.run([sys.executable, str(ROOT / "tools" / "build.py"), "--output-dir",
                             str(dist)], capture_output=True, text=True)
     assert build.returncode == 0, build.stdout[-2000:] + build.stderr[-2000:]
-    zip_path, = dist.glob("volplot-*.zip")
+    zip_path, = dist.glob("volplot-*-linux_x64.zip")
     x, y, z = np.meshgrid(*(np.linspace(-1, 1, n) for n in (10, 11, 12)), indexing="ij")
     field = np.exp(-4 * (x**2 + y**2 + z**2)).astype(np.float32)
     np.save(folder / "a.npy", field)

@@ -1,0 +1,1 @@
+"""Publication figures around volplot renders (matplotlib)."""

@@ -1,0 +1,227 @@
+"""Journal figures: renders in a grid of panels, with a colorbar from the same transfer
+function, scale bars, axes, titles and panel letters, sized in millimetres, saved as PNG,
+TIFF, PDF or SVG (text and lines vector, the render an embedded raster, fonts embedded).
+
+>>> import numpy as np
+>>> from volplot.camera import Camera
+>>> from volplot.transfer import TransferFunction
+>>> cam = Camera(position=(0, 0, 10), up=(0, 1, 0), projection="ORTHO", ortho_scale=2.0,
+...              resolution=(64, 48))
+>>> panel = Panel(np.zeros((48, 64, 4), np.float32), cam,
+...               TransferFunction.from_colormap("viridis", vmin=0, vmax=1), units="mm")
+>>> fig = compose([panel], width="single", scalebar=True)
+>>> round(fig.get_figwidth() * 25.4)
+89
+"""
+
+from __future__ import annotations
+
+import string
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..atomic import replacing
+from ..colorspace import linear_to_srgb
+from ..errors import VolplotError
+from ..file_checks import check_image
+from . import overlays
+
+#: Column widths (mm) of the common journal layouts (Nature, Science and Cell agree to 1 mm).
+WIDTHS_MM = {"single": 89.0, "one-and-half": 120.0, "double": 183.0}
+FORMATS = (".png", ".tif", ".tiff", ".pdf", ".svg")
+_MM = 1 / 25.4
+
+
+class FigureError(VolplotError, ValueError):
+    """A figure layout or output that cannot be made as asked."""
+
+
+@dataclass
+class Panel:
+    """One render and what is drawn with it.
+
+    ``image``: Cycles' linear RGBA (H, W, 4), row 0 at the top (``RenderResult.rgba``);
+    ``camera``: the camera it was rendered with; ``bounds``: the world box the axes show;
+    ``space``: "RAS" or "LPS" for orientation letters; ``label``: the quantity's name.
+    """
+
+    image: np.ndarray
+    camera: object
+    tf: object = None
+    bounds: tuple | None = None
+    units: str = ""
+    title: str = ""
+    label: str = ""
+    space: str | None = None
+    overlays: dict = field(default_factory=dict)
+
+
+def width_inches(width) -> float:
+    """A figure width from "single", "double", "one-and-half", a number of millimetres, or
+    a string "85mm" / "3.5in"."""
+    if isinstance(width, str):
+        text = width.strip().lower()
+        if text in WIDTHS_MM:
+            return WIDTHS_MM[text] * _MM
+        for suffix, scale in (("mm", _MM), ("in", 1.0), ("cm", 10 * _MM)):
+            if text.endswith(suffix):
+                try:
+                    return float(text[: -len(suffix)]) * scale
+                except ValueError:
+                    break
+        raise FigureError(f"figure width {width!r}: use 'single', 'double', 'one-and-half', "
+                          "a number of millimetres, or a string such as '85mm' or '3.5in'")
+    if not width or width <= 0:
+        raise FigureError(f"figure width {width!r} must be positive (millimetres)")
+    return float(width) * _MM
+
+
+def display_image(rgba, background=(1.0, 1.0, 1.0)) -> np.ndarray:
+    """The render as shown: composited over ``background`` (linear RGB) in linear light,
+    then sRGB (the Standard view transform); ``background=None`` keeps transparency as
+    straight alpha for a transparent figure."""
+    rgba = np.asarray(rgba, float)
+    rgb = np.clip(rgba[..., :3], 0, None)
+    alpha = np.clip(rgba[..., 3:4], 0, 1) if rgba.shape[-1] == 4 else np.ones(rgb.shape[:2] + (1,))
+    if background is None:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            straight = np.where(alpha > 0, rgb / alpha, 0.0)
+        return np.concatenate([linear_to_srgb(np.clip(straight, 0, 1)), alpha], axis=-1)
+    over = rgb + (1 - alpha) * np.asarray(background, float)
+    return linear_to_srgb(np.clip(over, 0, 1))
+
+
+def compose(panels, *, columns: int | None = None, width="single", colorbar="shared",
+            scalebar: bool = False, axes: bool = False, letters: bool | None = None,
+            title: str | None = None, background=None, font_size: float = 7.0,
+            text_color=None):
+    """A matplotlib Figure of ``panels`` in a grid (``columns``, default all in one row).
+
+    ``colorbar``: "shared" (one bar right of the grid, from the first panel's TF), "each"
+    (one under every panel) or None. ``letters``: panel letters a, b, … (default: when
+    there are several panels). ``background``: the figure's linear RGB colour; None is a
+    transparent figure (the renders keep their alpha). Overlays are placed in each render's
+    pixels through its camera; what they drew is kept in ``panel.overlays``.
+    """
+    from matplotlib.figure import Figure
+
+    panels = list(panels)
+    if not panels:
+        raise FigureError("a figure needs at least one panel")
+    if colorbar not in ("shared", "each", None):
+        raise FigureError(f"colorbar={colorbar!r}: use 'shared', 'each' or None")
+    if colorbar and any(p.tf is None for p in panels):
+        raise FigureError("a colorbar needs each panel's transfer function (Panel.tf)")
+    n = len(panels)
+    cols = columns or n
+    rows = -(-n // cols)
+    letters = n > 1 if letters is None else letters
+    fw = width_inches(width)
+    pt = 1 / 72
+    margin, gap = 3 * pt, 4 * pt
+    bar_col = 0.62 if colorbar == "shared" else 0.0
+    under = 0.42 if colorbar == "each" else 0.0
+    head = font_size * 1.5 * pt if any(p.title for p in panels) else 0.0
+    top = font_size * 1.8 * pt if title else 0.0
+    pw = (fw - 2 * margin - bar_col - (cols - 1) * gap) / cols
+    aspect = max(p.image.shape[0] / p.image.shape[1] for p in panels)
+    ph = pw * aspect
+    cell = head + ph + under
+    fh = top + rows * cell + (rows - 1) * gap + 2 * margin
+    if pw <= 0.3:
+        raise FigureError(f"{fw / _MM:.0f} mm is too narrow for {cols} panels; use a wider "
+                          "figure or fewer columns")
+    face = "none" if background is None else tuple(linear_to_srgb(np.asarray(background)))
+    ink = text_color or ("black" if background is None or np.mean(background) > 0.5
+                         else "white")
+    fig = Figure(figsize=(fw, fh))
+    fig.patch.set_facecolor(face)
+    for k, p in enumerate(panels):
+        r, c = divmod(k, cols)
+        left = margin + c * (pw + gap)
+        bottom = fh - margin - top - r * (cell + gap) - head - ph
+        ax = fig.add_axes((left / fw, bottom / fh, pw / fw, ph / fh))
+        overlays.show_render(ax, display_image(p.image, background))
+        p.overlays = _draw_overlays(ax, p, scalebar, axes, font_size)
+        if p.title:
+            ax.set_title(p.title, fontsize=font_size, color=ink, pad=2)
+        if letters:
+            fig.text(left / fw, (bottom + ph + head) / fh, string.ascii_lowercase[k % 26],
+                     fontsize=font_size + 2, fontweight="bold", color=ink, ha="left",
+                     va="top")
+        if colorbar == "each":
+            cax = fig.add_axes(((left + 0.1 * pw) / fw, (bottom - under + 0.24) / fh,
+                                0.8 * pw / fw, 0.07 / fh))
+            _colorbar(cax, p, "horizontal", font_size, ink)
+    if colorbar == "shared":
+        grid_top = fh - margin - top - head
+        grid_h = rows * cell + (rows - 1) * gap - head - under
+        cax = fig.add_axes(((fw - margin - bar_col + 0.06) / fw,
+                            (grid_top - 0.9 * grid_h) / fh, 0.1 / fw, 0.8 * grid_h / fh))
+        _colorbar(cax, panels[0], "vertical", font_size, ink)
+    if title:
+        fig.suptitle(title, fontsize=font_size + 1, color=ink, y=1 - margin / fh, va="top")
+    return fig
+
+
+def _draw_overlays(ax, panel: Panel, scalebar: bool, axes: bool, font_size: float) -> dict:
+    drawn = {}
+    if scalebar:
+        drawn["scalebar"] = overlays.draw_scalebar(ax, panel.camera, panel.units,
+                                                   fontsize=font_size - 1)
+    if axes:
+        if panel.bounds is None:
+            raise FigureError("axes need the data's bounds (Panel.bounds = (lo, hi))")
+        drawn["axes"] = overlays.draw_axes(ax, panel.camera, panel.bounds, panel.units,
+                                           fontsize=font_size - 1.5)
+    if panel.space:
+        drawn["orientation"] = overlays.draw_orientation(ax, panel.camera, panel.space,
+                                                         fontsize=font_size - 1)
+    return drawn
+
+
+def _colorbar(cax, panel: Panel, orientation: str, font_size: float, ink) -> None:
+    from matplotlib import rc_context
+
+    from .colorbar import draw_colorbar
+
+    with rc_context({"font.size": font_size - 1, "text.color": ink, "axes.labelcolor": ink,
+                     "xtick.color": ink, "ytick.color": ink, "axes.edgecolor": ink}):
+        draw_colorbar(cax, panel.tf, label=panel.label or None, units=panel.units or None,
+                      orientation=orientation)
+
+
+def save(fig, path, dpi: float = 300, metadata: dict | None = None) -> Path:
+    """Write ``fig`` atomically (format from the suffix): PNG or TIFF at ``dpi`` (the DPI is
+    recorded in the file), or PDF/SVG with vector text and lines, fonts embedded and the
+    render as an embedded raster at its own resolution. ``metadata``: matplotlib's."""
+    from matplotlib import rc_context
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in FORMATS:
+        raise FigureError(f"{path}: a figure is written as one of {', '.join(FORMATS)}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    kwargs = {"dpi": dpi, "facecolor": fig.get_facecolor()}
+    if suffix in (".pdf", ".svg"):
+        kwargs["metadata"] = _vector_metadata(metadata, suffix)
+    elif suffix == ".png" and metadata:
+        kwargs["metadata"] = metadata
+    elif suffix in (".tif", ".tiff"):
+        kwargs["pil_kwargs"] = {"compression": "tiff_lzw", "dpi": (dpi, dpi)}
+    with rc_context({"pdf.fonttype": 42, "ps.fonttype": 42, "svg.fonttype": "none"}), \
+            replacing(path, check=check_image) as tmp:
+        fig.savefig(tmp, format=suffix.lstrip(".").replace("tiff", "tif"), **kwargs)
+    return path
+
+
+def _vector_metadata(metadata, suffix: str):
+    if not metadata:
+        return None
+    if suffix == ".svg":  # matplotlib's SVG writer takes Dublin Core keys
+        keys = {"Title": "Title", "Subject": "Description", "Keywords": "Keywords",
+                "Creator": "Creator"}
+        return {keys[k]: v for k, v in metadata.items() if k in keys}
+    return metadata

@@ -1,0 +1,198 @@
+"""Scale bars, bounding-box axes and orientation letters drawn over a render, in its pixels.
+
+Everything is placed by projecting world points through the same :class:`volplot.camera.
+Camera` that Cycles rendered with, so it lands exactly on the image: the image Axes must
+show the render with :func:`show_render` (data coordinates = render pixels, centre of the
+top-left pixel at (0, 0), y down, as ``Camera.project`` returns them).
+
+>>> from volplot.camera import Camera
+>>> nice_length(37.0), nice_length(0.0042)
+(20.0, 0.002)
+>>> cam = Camera(position=(0, 0, 10), up=(0, 1, 0), projection="ORTHO", ortho_scale=4.0,
+...              resolution=(200, 100))
+>>> round(pixels_per_unit(cam), 6)  # 200 px across 4 world units
+50.0
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import VolplotError
+
+#: Letters for the positive end of each world axis, by anatomical space.
+SPACES = {"RAS": "RAS", "LPS": "LPS"}
+_OPPOSITE = {"R": "L", "L": "R", "A": "P", "P": "A", "S": "I", "I": "S"}
+_HALO = 1.5  # outline width (points) that keeps overlay lines visible on any background
+# Text gets no outline: matplotlib draws outlined text as paths, and figure text must stay
+# text in PDF and SVG.
+
+
+def nice_length(longest: float) -> float:
+    """The largest 1-2-5 × 10^k length not longer than ``longest`` (> 0)."""
+    if not longest > 0 or not math.isfinite(longest):
+        raise VolplotError(f"a scale bar needs a positive length, not {longest!r}")
+    k = math.floor(math.log10(longest))
+    for step in (5.0, 2.0, 1.0):
+        length = step * 10.0**k
+        if length <= longest * (1 + 1e-12):
+            return float(f"{length:.12g}")
+    return float(f"{10.0 ** (k - 1) * 5:.12g}")
+
+
+def pixels_per_unit(camera, at=None) -> float:
+    """Render pixels per world unit across the image at world point ``at`` (default: the
+    camera's target); exact in orthographic views, at that depth in perspective."""
+    at = np.asarray(camera.target if at is None else at, float)
+    right = camera.rotation()[:, 0]
+    x, y, _ = camera.project(np.stack([at, at + right]))
+    return float(math.hypot(x[1] - x[0], y[1] - y[0]))
+
+
+def show_render(ax, rgba_srgb) -> None:
+    """Show an (H, W, 3|4) display-ready image in ``ax`` with pixel data coordinates."""
+    h, w = rgba_srgb.shape[:2]
+    ax.imshow(rgba_srgb, extent=(-0.5, w - 0.5, h - 0.5, -0.5), interpolation="none",
+              origin="upper")
+    ax.set_xlim(-0.5, w - 0.5)
+    ax.set_ylim(h - 0.5, -0.5)
+    ax.set_axis_off()
+
+
+def _halo(color):
+    from matplotlib import patheffects
+
+    other = "black" if _luminance(color) > 0.5 else "white"
+    return [patheffects.withStroke(linewidth=_HALO, foreground=other)]
+
+
+def _luminance(color) -> float:
+    from matplotlib.colors import to_rgb
+
+    r, g, b = to_rgb(color)
+    return 0.2126 * r + 0.7152 * g + 0.0722 * b
+
+
+def draw_scalebar(ax, camera, units: str = "", fraction: float = 0.2, length=None,
+                  color="white", location: str = "lower right", fontsize=7) -> dict:
+    """A bar of a round world ``length`` (default: the 1-2-5 length nearest below
+    ``fraction`` of the image width) in the render's pixels, labelled with its length and
+    ``units``; in perspective the length holds at the target's depth, and the label says so.
+
+    Returns {"length": world length, "pixels": its length in render pixels, "line": …}.
+    """
+    w, h = camera.resolution
+    ppu = pixels_per_unit(camera)
+    length = float(length) if length is not None else nice_length(fraction * w / ppu)
+    pixels = length * ppu
+    if location not in ("lower right", "lower left"):
+        raise VolplotError(f"scale bar location {location!r}: use 'lower right' or "
+                           "'lower left'")
+    pad = 0.05 * min(w, h)
+    x1 = w - 0.5 - pad if location == "lower right" else -0.5 + pad + pixels
+    x0, y = x1 - pixels, h - 0.5 - pad
+    (line,) = ax.plot([x0, x1], [y, y], color=color, linewidth=2, solid_capstyle="butt",
+                      path_effects=_halo(color))
+    label = f"{length:g} {units}".strip()
+    if camera.projection != "ORTHO":
+        label += " (at centre depth)"
+    text = ax.text((x0 + x1) / 2, y - 0.02 * h, label, color=color, ha="center", va="bottom",
+                   fontsize=fontsize)
+    return {"length": length, "pixels": pixels, "line": line, "text": text}
+
+
+def box_edges(bounds) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """The 12 edges of an axis-aligned box as (axis, start, end) in world units."""
+    lo, hi = (np.asarray(b, float) for b in bounds)
+    edges = []
+    for axis in range(3):
+        b, c = [a for a in range(3) if a != axis]
+        for vb in (lo[b], hi[b]):
+            for vc in (lo[c], hi[c]):
+                start = np.empty(3)
+                start[axis], start[b], start[c] = lo[axis], vb, vc
+                end = start.copy()
+                end[axis] = hi[axis]
+                edges.append((axis, start, end))
+    return edges
+
+
+def draw_axes(ax, camera, bounds, units: str = "", labels=("x", "y", "z"), color="0.75",
+              fontsize=6, nticks: int = 4) -> dict:
+    """The data's bounding box (world ``bounds`` = (lo, hi)) with round ticks in data
+    units along one outer edge per axis, projected through ``camera``.
+
+    For each axis the tick edge is the parallel edge drawn farthest from the box's
+    projected centre, towards the image's bottom (x, y) or left (z). Returns
+    {"edges": [(axis, (x0, y0), (x1, y1))], "ticks": {axis: (values, px, py)}}.
+    """
+    from matplotlib.ticker import MaxNLocator
+
+    lo, hi = (np.asarray(b, float) for b in bounds)
+    centre = camera.project((lo + hi) / 2)
+    cx, cy = float(centre[0]), float(centre[1])
+    drawn, ticks = [], {}
+    best = {}
+    for axis, start, end in box_edges((lo, hi)):
+        x, y, _ = camera.project(np.stack([start, end]))
+        ax.plot(x, y, color=color, linewidth=0.6, solid_capstyle="round")
+        drawn.append((axis, (float(x[0]), float(y[0])), (float(x[1]), float(y[1]))))
+        mx, my = x.mean(), y.mean()
+        score = (my - cy) if axis < 2 else (cx - mx)
+        if axis not in best or score > best[axis][0]:
+            best[axis] = (score, start, mx, my)
+    for axis, (_, start, mx, my) in best.items():
+        slack = 1e-9 * abs(hi[axis] - lo[axis])
+        locator = MaxNLocator(nticks, steps=[1, 2, 5, 10])
+        values = [v for v in locator.tick_values(lo[axis], hi[axis])
+                  if lo[axis] - slack <= v <= hi[axis] + slack]
+        points = np.repeat(start[None], len(values), axis=0)
+        points[:, axis] = values
+        px, py, _ = camera.project(points)
+        out = np.array([mx - cx, my - cy])
+        out /= np.linalg.norm(out) or 1.0
+        tick = 0.012 * max(camera.resolution)
+        for v, x, y in zip(values, px, py):
+            ax.plot([x, x + out[0] * tick], [y, y + out[1] * tick], color=color, linewidth=0.6)
+            ax.text(x + out[0] * 2.2 * tick, y + out[1] * 2.2 * tick, f"{v:g}", color=color,
+                    fontsize=fontsize, ha="center", va="center")
+        name = f"{labels[axis]} [{units}]" if units else labels[axis]
+        ax.text(mx + out[0] * 5.5 * tick, my + out[1] * 5.5 * tick, name, color=color,
+                fontsize=fontsize, ha="center", va="center")
+        ticks[axis] = (values, px, py)
+    return {"edges": drawn, "ticks": ticks}
+
+
+def draw_orientation(ax, camera, space: str = "RAS", color="white", fontsize=7,
+                     size: float = 0.07) -> dict:
+    """Anatomical orientation letters (R/L, A/P, S/I) for data in ``space`` coordinates
+    (``"RAS"``: NIfTI; ``"LPS"``: DICOM): a small triad in the lower-left corner whose arms
+    are the world axes projected through ``camera``, each labelled with the letter of the
+    direction it points to. Returns {letter: (dx, dy)} of the arm directions on screen."""
+    if space not in SPACES:
+        raise VolplotError(f"orientation space {space!r}: use one of {sorted(SPACES)}")
+    w, h = camera.resolution
+    arm = size * min(w, h)
+    ox, oy = -0.5 + 0.08 * min(w, h) + arm, h - 0.5 - 0.08 * min(w, h) - arm
+    origin = np.asarray(camera.target, float)
+    scale = 1.0 / pixels_per_unit(camera)
+    x0, y0, _ = camera.project(origin)
+    arms = {}
+    for axis, letter in enumerate(SPACES[space]):
+        tip = origin.copy()
+        tip[axis] += scale
+        x1, y1, _ = camera.project(tip)
+        d = np.array([float(x1 - x0), float(y1 - y0)])
+        if np.linalg.norm(d) < 0.2:  # the axis points at the viewer: show the letter there
+            letter = letter if camera.forward[axis] < 0 else _OPPOSITE[letter]
+            ax.text(ox, oy, letter, color=color, fontsize=fontsize, ha="center", va="center")
+            arms[letter] = (0.0, 0.0)
+            continue
+        ax.plot([ox, ox + d[0] * arm], [oy, oy + d[1] * arm], color=color, linewidth=0.8,
+                path_effects=_halo(color))
+        ax.text(ox + d[0] * arm * 1.45, oy + d[1] * arm * 1.45, letter, color=color,
+                fontsize=fontsize, ha="center", va="center")
+        arms[letter] = (float(d[0]), float(d[1]))
+    return arms

@@ -1,0 +1,54 @@
+"""Views frame what the transfer function shows, not the whole array box (issue: figures,
+framing and the default look)."""
+
+import numpy as np
+import pytest
+
+import volplot
+
+
+def corner_blob(n=96) -> volplot.Volume:
+    """A ball off in one corner of a mostly empty box, its edge a one-voxel ramp (like a
+    skull-stripped brain in its padded MNI box)."""
+    x, y, z = np.meshgrid(*[np.linspace(0, 1, n)] * 3, indexing="ij")
+    r = np.sqrt((x - 0.3) ** 2 + (y - 0.35) ** 2 + ((z - 0.25) / 0.8) ** 2)
+    a = np.clip((0.2 - r) * (n - 1) + 0.5, 0, 1).astype(np.float32)
+    return volplot.Volume.from_array(a, spacing=(1.0,) * 3, units="mm")
+
+
+def filled(image, level=1 / 255):
+    seen = image[..., 3] > level
+    rows, cols = np.flatnonzero(seen.any(axis=1)), np.flatnonzero(seen.any(axis=0))
+    return (cols[-1] - cols[0] + 1) / image.shape[1], (rows[-1] - rows[0] + 1) / image.shape[0]
+
+
+@pytest.mark.parametrize("view", ["+z", "iso", "figure"])
+@pytest.mark.parametrize("projection", ["ORTHO", "PERSP"])
+def test_the_visible_part_fills_the_frame(empty_scene, view, projection):
+    p = volplot.plot(corner_blob(), cmap="magma", opacity="linear", opacity_from=0.05,
+                     view=view, projection=projection, resolution=(96, 96))
+    image = p.render("check", background="transparent").rgba
+    assert max(filled(image)) >= 0.85, filled(image)
+    edge = 1 / 255  # nothing visible is cut off
+    assert image[0, :, 3].max() < edge and image[:, 0, 3].max() < edge
+    assert image[-1, :, 3].max() < edge and image[:, -1, 3].max() < edge
+
+
+def test_a_tf_that_shows_everything_frames_the_whole_box():
+    vol = corner_blob()
+    tf = volplot.TransferFunction.from_colormap("magma", vmin=0, vmax=1, opacity="flat")
+    (lo, hi), points = volplot.plotting._render_bounds(vol, tf)
+    assert points is None
+    np.testing.assert_allclose(lo, -1.0)
+    np.testing.assert_allclose(hi, 96.0)
+
+
+def test_the_framed_points_hold_every_shown_voxel():
+    vol = corner_blob()
+    tf = volplot.TransferFunction.from_colormap("magma", vmin=0, vmax=1, opacity="linear",
+                                                opacity_from=0.05)
+    (lo, hi), points = volplot.plotting._render_bounds(vol, tf)
+    shown = np.argwhere(np.asarray(tf.evaluate(vol.array())[1]) >= 1 / 255 / 96)
+    world = np.asarray(vol.origin) + shown * np.asarray(vol.spacing)
+    assert (world >= lo - 1e-9).all() and (world <= hi + 1e-9).all()
+    assert (hi - lo < 0.6 * 96).all()  # much tighter than the 96-voxel box

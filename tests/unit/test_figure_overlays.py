@@ -1,0 +1,183 @@
+"""Scale bars, axes and orientation letters land where the camera projects them, and
+figures are sized in millimetres and written as PNG/TIFF/PDF/SVG (issue: figures)."""
+
+import math
+import re
+import xml.etree.ElementTree as ET
+import zlib
+
+import numpy as np
+import pytest
+
+from volplot.camera import Camera
+from volplot.colorspace import linear_to_srgb
+from volplot.figure import layout, overlays
+from volplot.figure.layout import FigureError, Panel, compose, save
+
+ORTHO = Camera(position=(0.3, -0.2, 10), target=(0.3, -0.2, 0), up=(0, 1, 0),
+               projection="ORTHO", ortho_scale=4.0, resolution=(200, 100))
+PERSP = Camera(position=(0, 0, 10), target=(0, 0, 0), up=(0, 1, 0), projection="PERSP",
+               lens=50, sensor_width=36, resolution=(200, 100))
+
+
+def image_axes(camera):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(4, 2))
+    ax = fig.add_axes((0, 0, 1, 1))
+    w, h = camera.resolution
+    overlays.show_render(ax, np.zeros((h, w, 3)))
+    return fig, ax
+
+
+@pytest.mark.parametrize("value", [0.0042, 0.01, 1.0, 3.7, 19.99, 20.0, 73.0, 999.0, 1e6])
+def test_nice_length_is_the_largest_1_2_5_below(value):
+    length = overlays.nice_length(value)
+    mantissa = length / 10 ** math.floor(math.log10(length))
+    assert length <= value * (1 + 1e-12) and round(mantissa, 9) in (1.0, 2.0, 5.0)
+    following = {1.0: 2.0, 2.0: 5.0, 5.0: 10.0}[round(mantissa, 9)]
+    assert length / mantissa * following > value
+
+
+def test_nice_length_refuses_nonsense():
+    with pytest.raises(Exception, match="positive"):
+        overlays.nice_length(0)
+
+
+def test_scalebar_orthographic_is_exact():
+    fig, ax = image_axes(ORTHO)
+    bar = overlays.draw_scalebar(ax, ORTHO, "mm")
+    expected_ppu = 200 / 4.0  # the width is fitted: 200 px across ortho_scale
+    assert bar["length"] == 0.5 and abs(bar["pixels"] - 0.5 * expected_ppu) < 1e-9
+    x = bar["line"].get_xdata()
+    assert abs(abs(x[1] - x[0]) - 0.5 * expected_ppu) <= 0.5
+    assert bar["text"].get_text() == "0.5 mm"
+
+
+def test_scalebar_perspective_holds_at_the_target_depth():
+    fig, ax = image_axes(PERSP)
+    bar = overlays.draw_scalebar(ax, PERSP, "µm", fraction=0.3)
+    ppu = 200 / (36 / 50 * 10)  # width / (sensor / lens · distance)
+    assert abs(bar["pixels"] - bar["length"] * ppu) <= 0.5
+    assert bar["length"] == overlays.nice_length(0.3 * 200 / ppu)
+    assert "(at centre depth)" in bar["text"].get_text()
+
+
+def test_axes_edges_and_ticks_land_on_the_projected_box():
+    cam = Camera.frame(np.array([[-1.0, -2.0, 0.0], [3.0, 2.0, 1.5]]), view="iso",
+                       projection="PERSP", resolution=(160, 120))
+    fig, ax = image_axes(cam)
+    lo, hi = np.array([-1.0, -2.0, 0.0]), np.array([3.0, 2.0, 1.5])
+    drawn = overlays.draw_axes(ax, cam, (lo, hi), "mm")
+    assert len(drawn["edges"]) == 12
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                        for z in (lo[2], hi[2])])
+    cx, cy, _ = cam.project(corners)
+    projected = {(round(float(a), 6), round(float(b), 6)) for a, b in zip(cx, cy)}
+    ends = {(round(p[0], 6), round(p[1], 6)) for _, a, b in drawn["edges"] for p in (a, b)}
+    assert ends == projected
+    for axis, (values, px, py) in drawn["ticks"].items():
+        assert len(values) >= 2 and all(lo[axis] <= v <= hi[axis] for v in values)
+        steps = np.diff(values)
+        assert np.allclose(steps, steps[0]) and overlays.nice_length(steps[0]) == steps[0]
+        edge = next((a, b) for ax_, a, b in drawn["edges"]
+                    if ax_ == axis and _on_segment(px[0], py[0], a, b))
+        for x, y in zip(px, py):  # every tick lies on that projected edge
+            assert _on_segment(x, y, *edge)
+
+
+def _on_segment(x, y, a, b, tol=1e-6):
+    a, b, p = np.asarray(a), np.asarray(b), np.array([x, y])
+    d = b - a
+    t = np.dot(p - a, d) / np.dot(d, d)
+    return -tol <= t <= 1 + tol and np.linalg.norm(a + t * d - p) < 1e-4 * max(1, np.linalg.norm(d))
+
+
+def test_orientation_letters_of_an_axial_view():
+    """Looking down −z with +y up, in RAS: R points right, A up the screen, S at the viewer."""
+    fig, ax = image_axes(ORTHO)
+    arms = overlays.draw_orientation(ax, ORTHO, "RAS")
+    assert arms["R"][0] > 0.9 and abs(arms["R"][1]) < 1e-6
+    assert arms["A"][1] < -0.9  # screen y grows downwards
+    assert arms["S"] == (0.0, 0.0)
+    lps = overlays.draw_orientation(ax, ORTHO, "LPS")
+    assert lps["L"][0] > 0.9 and lps["P"][1] < -0.9
+
+
+def test_widths_in_journal_units():
+    assert layout.width_inches("single") * 25.4 == pytest.approx(89)
+    assert layout.width_inches("double") * 25.4 == pytest.approx(183)
+    assert layout.width_inches("85mm") * 25.4 == pytest.approx(85)
+    assert layout.width_inches("3.5in") == pytest.approx(3.5)
+    assert layout.width_inches(120) * 25.4 == pytest.approx(120)
+    for bad in ("wide", -3, "xmm"):
+        with pytest.raises(FigureError, match="width"):
+            layout.width_inches(bad)
+
+
+def test_display_image_composites_in_linear_light():
+    rgba = np.array([[[0.0, 0.0, 0.0, 0.0], [0.5, 0.0, 0.0, 1.0], [0.25, 0.0, 0.0, 0.5]]])
+    shown = layout.display_image(rgba, background=(1.0, 1.0, 1.0))
+    np.testing.assert_allclose(shown[0, 0], [1, 1, 1])
+    np.testing.assert_allclose(shown[0, 1], linear_to_srgb(np.array([0.5, 0, 0])))
+    np.testing.assert_allclose(shown[0, 2], linear_to_srgb(np.array([0.75, 0.5, 0.5])))
+    clear = layout.display_image(rgba, background=None)  # straight alpha for transparency
+    np.testing.assert_allclose(clear[0, 2], [*linear_to_srgb(np.array([0.5, 0, 0])), 0.5])
+
+
+def _panel(k=0):
+    rng = np.random.default_rng(k)
+    img = np.zeros((100, 200, 4), np.float32)
+    img[30:70, 60:140] = [*rng.random(3), 1.0]
+    return Panel(img, ORTHO, bounds=((-1, -1, -1), (1, 1, 1)), units="mm", title=f"view {k}")
+
+
+def test_figure_is_sized_in_millimetres_with_letters():
+    fig = compose([_panel(0), _panel(1)], width="double", colorbar=None, scalebar=True,
+                  axes=True, title="two views")
+    assert fig.get_figwidth() * 25.4 == pytest.approx(183)
+    texts = [t.get_text() for t in fig.texts]
+    assert "a" in texts and "b" in texts
+    assert fig.get_figheight() < fig.get_figwidth()  # two 2:1 panels side by side
+
+
+def test_png_and_tiff_carry_the_dpi(tmp_path):
+    fig = compose([_panel()], width="single", colorbar=None, scalebar=True)
+    png = save(fig, tmp_path / "fig.png", dpi=300)
+    data = png.read_bytes()
+    i = data.index(b"pHYs")
+    ppm = int.from_bytes(data[i + 4:i + 8], "big")
+    assert ppm == round(300 / 0.0254)
+    from PIL import Image
+
+    with Image.open(png) as im:
+        assert im.size[0] == round(fig.get_figwidth() * 300)
+    tif = save(fig, tmp_path / "fig.tif", dpi=300)
+    with Image.open(tif) as im:
+        assert round(im.info["dpi"][0]) == 300
+
+
+def test_pdf_and_svg_keep_text_vector_and_the_render_raster(tmp_path):
+    fig = compose([_panel()], width="single", colorbar=None, scalebar=True, axes=True)
+    svg = save(fig, tmp_path / "fig.svg")
+    root = ET.parse(svg).getroot()
+    texts = ["".join(t.itertext()) for t in root.iter() if t.tag.endswith("text")]
+    assert "0.5 mm" in texts and any(t.startswith("x [mm]") for t in texts)
+    assert any(e.tag.endswith("image") for e in root.iter())
+    pdf = save(fig, tmp_path / "fig.pdf", metadata={"Title": "volplot test"}).read_bytes()
+    assert b"/Subtype /Image" in pdf and b"/FontFile2" in pdf  # embedded TrueType
+    assert b"volplot test" in pdf
+    streams = [zlib.decompress(m) for m in re.findall(rb"stream\r?\n(.*?)endstream", pdf, re.S)
+               if m[:1] == b"x"]
+    assert any(b"Tj" in s or b"TJ" in s for s in streams)  # text drawn as text
+
+
+def test_bad_figure_requests_are_clear(tmp_path):
+    with pytest.raises(FigureError, match="at least one panel"):
+        compose([])
+    with pytest.raises(FigureError, match="transfer function"):
+        compose([_panel()], colorbar="shared")
+    with pytest.raises(FigureError, match="bounds"):
+        compose([Panel(np.zeros((10, 10, 4)), ORTHO)], colorbar=None, axes=True)
+    with pytest.raises(FigureError, match="one of"):
+        save(compose([_panel()], colorbar=None), tmp_path / "fig.jpg")
