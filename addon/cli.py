@@ -1,6 +1,7 @@
-"""The ``volplot`` command line: ``volplot demo``, ``volplot check``, ``volplot info FILE``.
+"""The volplot command line: demo, render, check and info.
 
-Errors volplot raises on purpose are printed as one line and exit with status 2.
+Errors volplot raises on purpose, and bad arguments, are printed as one line and exit with
+status 2; a check that fails its tolerance exits with 1.
 """
 
 from __future__ import annotations
@@ -68,6 +69,127 @@ def check(args) -> int:
     return 1 if worst > args.tolerance else 0
 
 
+def render(args) -> int:
+    """Render a volume file (or an expression on [-1, 1]³) to a bare image or a figure,
+    with its provenance sidecar; or remake an output from a sidecar (``--from``)."""
+    import warnings
+
+    from .quiet import quiet
+
+    with warnings.catch_warnings(record=True) as caught, quiet():
+        warnings.simplefilter("always")
+        result = _remake(args) if args.from_ else _first_render(args)
+    for w in caught:
+        print(f"volplot: warning: {w.message}", file=sys.stderr)
+    print(f"volplot render: wrote {result.output} and {result.sidecar.name} "
+          f"({result.seconds:.1f} s Cycles)")
+    if result.check is not None:
+        print(result.check)
+        return 1 if result.check.rmse > args.tolerance else 0
+    return 0
+
+
+def _first_render(args):
+    from . import framing, provenance, render_job
+    from .render_settings import preset
+    from .volume import as_volume
+
+    if not args.input:
+        raise VolplotError("give an INPUT file (or --from a sidecar)")
+    if not args.out:
+        raise VolplotError("give the output file with -o OUT.{png,tif,exr,pdf,svg}")
+    out = Path(args.out)
+    options = {"labels": True} if args.labels else {}
+    source = args.input
+    expression = not _is_file_like(source)
+    bounds, shape = ((-1, 1),) * 3, (args.voxels,) * 3
+    volume = as_volume(source, bounds=bounds, shape=shape, frame=args.frame, **options)
+    tf = _transfer_function(args, volume)
+    size = _size(args.size)
+    camera = framing.frame(volume, tf, view=args.view, projection=args.projection,
+                           resolution=size, margin=0.14 if args.axes else 0.05)
+    changes = {"samples": args.samples, "background": _background(args.background)}
+    settings = preset(args.preset, **changes)
+    folder = out.parent if str(out.parent) else Path(".")
+    described = (provenance.describe_input(source, folder, bounds=bounds, shape=shape)
+                 if expression else
+                 provenance.describe_input(source, folder, frame=args.frame, **options))
+    figure = {"colorbar": args.colorbar, "scalebar": args.scalebar, "axes": args.axes,
+              "title": args.title or "", "width": args.width, "dpi": args.dpi,
+              "label": args.label or "", "space": args.orientation}
+    recipe = provenance.Recipe(described, tf, camera, settings, figure)
+    return render_job.run(recipe, out, volume=volume, check=args.check)
+
+
+def _remake(args):
+    from . import provenance, render_job
+
+    recipe = provenance.read_sidecar(args.from_)
+    sidecar = Path(args.from_)
+    default = sidecar.with_name(sidecar.name[:-len(".json")]) \
+        if sidecar.name.endswith(".json") else sidecar
+    out = Path(args.out) if args.out else default
+    volume = render_job.load_input(recipe, sidecar.parent, args.allow_changed_input)
+    return render_job.run(recipe, out, volume=volume, check=args.check)
+
+
+def _is_file_like(source: str) -> bool:
+    from .volume import _looks_like_path
+
+    return _looks_like_path(source) or Path(source).exists()
+
+
+def _transfer_function(args, volume):
+    from .transfer import TransferFunction
+
+    if args.tf:
+        return TransferFunction.from_json(Path(args.tf))
+    if args.labels or volume.is_labels:
+        import numpy as np
+
+        return TransferFunction.labels(np.unique(volume.array()))
+    vmin, vmax = args.clim if args.clim else (None, None)
+    return TransferFunction.from_colormap(args.cmap, vmin=vmin, vmax=vmax,
+                                          opacity=args.opacity,
+                                          opacity_from=_value_or_percent(args.opacity_from),
+                                          data=volume.array())
+
+
+def _value_or_percent(text):
+    if text is None or str(text).endswith("%"):
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise VolplotError(f"--opacity-from {text!r}: give a data value (0.3) or a "
+                           "percentile of the data (60%)") from None
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise VolplotError(f"--size {text!r}: give WIDTHxHEIGHT in pixels, e.g. 800x600") \
+            from None
+    if w < 4 or h < 4 or w * h > 64_000_000:
+        raise VolplotError(f"--size {text}: each side at least 4 px, at most 64 Mpx in all")
+    return w, h
+
+
+def _background(text: str):
+    named = {"black": (0.0, 0.0, 0.0), "white": (1.0, 1.0, 1.0), "transparent": "transparent"}
+    if text in named:
+        return named[text]
+    try:
+        rgb = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        rgb = ()
+    if len(rgb) != 3:
+        raise VolplotError(f"--background {text!r}: use black, white, transparent or linear "
+                           "R,G,B such as 0.02,0.02,0.03")
+    return rgb
+
+
 def info(args) -> None:
     """Print what a volume file holds without loading voxel data, one key per line."""
     from .readers import info as file_info
@@ -78,8 +200,9 @@ def info(args) -> None:
 
 def parser() -> argparse.ArgumentParser:
     """The argument parser (one sub-command per job)."""
-    top = argparse.ArgumentParser(prog="volplot", description=__doc__.splitlines()[0])
-    sub = top.add_subparsers(dest="command", required=True)
+    top = _Parser(prog="volplot", description=__doc__.splitlines()[0],
+                  epilog="--verbose anywhere shows Blender's own output")
+    sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
     d = sub.add_parser("demo", help="render the demo figure from built-in data")
     d.add_argument("--out", default="out/demo.png", help="PNG to write (default out/demo.png)")
     d.add_argument("--size", type=int, default=512, help="image width and height in pixels")
@@ -105,14 +228,79 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--tolerance", type=float, default=1e-3, help="largest RMSE that passes")
     c.add_argument("--save", metavar="DIR", help="write both images and their difference")
     c.set_defaults(run=check)
-    i = sub.add_parser("info", help="print the grids and metadata of a .vdb file")
-    i.add_argument("path")
+    i = sub.add_parser("info", help="print what a volume file holds (any format volplot "
+                                    "reads) without reading its voxels")
+    i.add_argument("path", help="a volume file, a DICOM or TIFF folder, or a glob pattern")
     i.set_defaults(run=info)
+    _render_parser(sub)
     return top
+
+
+def _render_parser(sub) -> None:
+    r = sub.add_parser("render", help="render a volume to an image or a journal figure, with a "
+                       "provenance sidecar; or remake one (--from)",
+                       description="Render INPUT (a volume file, or an expression on [-1, 1]^3) "
+                       "to OUT. PNG, TIFF and EXR hold the bare render unless figure elements "
+                       "(--colorbar, --scalebar, --axes, --title) are asked for; PDF and SVG are "
+                       "always figures. OUT.json records how it was made.")
+    r.add_argument("input", nargs="?", help="volume file or folder, or an expression")
+    r.add_argument("-o", "--out", help="output file: .png, .tif, .exr, .pdf or .svg")
+    r.add_argument("--from", dest="from_", metavar="SIDECAR",
+                   help="remake the output recorded in SIDECAR (OUT.json)")
+    r.add_argument("--allow-changed-input", action="store_true",
+                   help="with --from: remake even if the input's bytes changed")
+    tf = r.add_argument_group("classification")
+    tf.add_argument("--cmap", default="viridis", help="colormap name (default viridis)")
+    tf.add_argument("--tf", help="a transfer function JSON file (TransferFunction.to_json)")
+    tf.add_argument("--clim", type=float, nargs=2, metavar=("LO", "HI"),
+                    help="value range (default: 1st to 99th percentile)")
+    tf.add_argument("--opacity", default="linear", help="opacity preset (default linear)")
+    tf.add_argument("--opacity-from", metavar="VALUE|P%",
+                    help="transparent below this value or percentile, e.g. 60%%")
+    tf.add_argument("--labels", action="store_true", help="the file is a label map")
+    tf.add_argument("--frame", type=int, help="frame of a time series")
+    tf.add_argument("--voxels", type=int, default=64, help="grid points per axis for an "
+                    "expression (default 64)")
+    view = r.add_argument_group("view and render")
+    view.add_argument("--view", default="figure", help="+x, -x, +y, -y, +z, -z, iso, figure")
+    view.add_argument("--projection", default="PERSP", choices=["PERSP", "ORTHO"])
+    view.add_argument("--size", default="800x800", help="render size WxH in pixels")
+    view.add_argument("--preset", default="publication",
+                      choices=["check", "preview", "publication", "unbiased"])
+    view.add_argument("--samples", type=int, help="Cycles samples (default: the preset's)")
+    view.add_argument("--background", default="black",
+                      help="black, white, transparent or linear R,G,B")
+    fig = r.add_argument_group("figure")
+    fig.add_argument("--colorbar", action="store_true", help="colorbar with the opacity curve")
+    fig.add_argument("--scalebar", action="store_true", help="scale bar in the data's units")
+    fig.add_argument("--axes", action="store_true", help="bounding box with ticks")
+    fig.add_argument("--orientation", choices=["RAS", "LPS"],
+                     help="anatomical orientation letters for RAS (NIfTI) or LPS (DICOM) data")
+    fig.add_argument("--title", help="figure title")
+    fig.add_argument("--label", help="the quantity's name on the colorbar")
+    fig.add_argument("--width", default="single",
+                     help="single (89 mm), double (183 mm), or e.g. 120mm, 3.5in")
+    fig.add_argument("--dpi", type=float, default=300, help="raster resolution (default 300)")
+    r.add_argument("--check", action="store_true",
+                   help="also compare Cycles with the reference caster; exit 1 past --tolerance")
+    r.add_argument("--tolerance", type=float, default=1e-3, help="largest RMSE that passes")
+    r.set_defaults(run=render)
+
+
+class _Parser(argparse.ArgumentParser):
+    """Bad arguments: one line and status 2 (argparse prints the whole usage)."""
+
+    def error(self, message):
+        self.exit(2, f"volplot: {message} (see {self.prog} --help)\n")
 
 
 def main(argv=None) -> int:
     """Entry point; returns the exit status."""
+    if "--verbose" in (argv if argv is not None else sys.argv[1:]):
+        import os
+
+        os.environ["VOLPLOT_VERBOSE"] = "1"
+        argv = [a for a in (argv if argv is not None else sys.argv[1:]) if a != "--verbose"]
     args = parser().parse_args(argv)
     try:
         status = args.run(args)

@@ -21,6 +21,7 @@ import numpy as np
 from .atomic import replacing
 from .errors import RenderError, WriteError
 from .file_checks import check_image
+from .quiet import quiet
 from .render_settings import RenderSettings
 from .scene import (
     PROP_KEY,
@@ -76,7 +77,8 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
             _set_output(scene, "OPEN_EXR", "32")
             scene.render.filepath = str(exr)
             start = time.perf_counter()
-            bpy.ops.render.render(write_still=True, scene=scene.name)
+            with quiet():  # Blender's "Fra:…" and "Saved: …" lines (VOLPLOT_VERBOSE=1)
+                bpy.ops.render.render(write_still=True, scene=scene.name)
             seconds = time.perf_counter() - start
             _check_render_file(exr, scene.render)
             rgba = read_exr(exr)

@@ -18,6 +18,7 @@ import numpy as np
 from .camera import Camera
 from .cycles import RenderResult, render
 from .errors import SceneError
+from .framing import frame as frame_view
 from .scene import (
     PROP_KEY,
     add_key_light,
@@ -33,9 +34,6 @@ from .scene import (
 from .transfer import TransferFunction
 from .volume import Volume, as_volume
 
-#: A voxel counts as shown when a ray through the whole volume made of voxels like it
-#: would reach this opacity (one 8-bit level).
-VISIBLE = 1 / 255
 #: Reference caster step, in voxels, for checks: its own error stays far below 1e-4.
 CHECK_STEP = 0.125
 #: Scattering events Cycles follows in lit figures.
@@ -171,13 +169,8 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
     tf = _transfer_function(volume, cmap, opacity, opacity_from, clim, unit_distance)
     volume = with_required_fields(volume, tf)
     ud = float(unit_distance or tf.unit_distance or volume.default_unit_distance)
-    if fit not in ("visible", "grid"):
-        raise SceneError(f"fit={fit!r}: use 'visible' (what the transfer function shows) "
-                         "or 'grid' (the whole array)")
-    box, points = _render_bounds(volume, tf if fit == "visible" else None, clip_planes,
-                                 clip_box)
-    camera = Camera.frame(box, view=view, projection=projection, margin=margin,
-                          resolution=tuple(resolution), points=points)
+    camera = frame_view(volume, tf, view, projection, margin, resolution, clip_planes,
+                        clip_box, fit)
     window = bpy.context.window
     window_scene = window.scene if window is not None else None
     before = {kind: set(getattr(bpy.data, kind)) for kind in _CREATED}
@@ -213,9 +206,8 @@ def frame_object(obj, view: str = "figure", projection: str = "PERSP", scene=Non
     tf = read_material(material)[0] if material else None
     planes, clip_box = read_clips(material) if material else ((), None)
     r = scene.render
-    box, points = _render_bounds(volume, tf, planes, clip_box)
-    camera = Camera.frame(box, view=view, projection=projection, margin=margin,
-                          resolution=(r.resolution_x, r.resolution_y), points=points)
+    camera = frame_view(volume, tf, view, projection, margin, (r.resolution_x, r.resolution_y),
+                        planes, clip_box)
     set_camera(camera, scene)
     return camera
 
@@ -228,70 +220,3 @@ def _transfer_function(volume: Volume, cmap, opacity, opacity_from, clim,
     return TransferFunction.from_colormap(cmap, vmin=vmin, vmax=vmax, opacity=opacity,
                                           opacity_from=opacity_from,
                                           data=volume.array(), unit_distance=unit_distance)
-
-
-def _render_bounds(volume: Volume, tf: TransferFunction | None = None, clip_planes=(),
-                   clip_box=None):
-    """What a view frames: ``(box, points)``. ``points`` are the corners of the tight boxes
-    of the voxels the transfer function shows (see :data:`VISIBLE`) within each block of a
-    grid of at most 64 blocks per axis, inside the clip planes and box; ``box`` is their
-    bounding box. The view's margin
-    holds the trilinear fall-off beyond them. The whole grid with its one-voxel fall-off
-    (and no points) when the TF shows everything or nothing, or for label maps
-    (``tests/bpy/test_framing.py``: the visible part fills the frame and nothing visible
-    is cut off)."""
-    spacing = np.asarray(volume.spacing, float)
-    origin = np.asarray(volume.origin, float)
-    shape = np.array(volume.shape)
-    whole = np.stack([origin - spacing, origin + shape * spacing])
-    if tf is None or volume.is_labels:
-        return whole, None
-    block = np.maximum(1, -(-shape // 64))
-    cells = tuple(-(-shape // block))
-    lo = np.full((3, *cells), np.iinfo(np.int64).max)
-    hi = np.full((3, *cells), -1)
-    yz = [np.arange(cells[a] * block[a]) for a in (1, 2)]
-    big = np.iinfo(np.int64).max
-    ud = float(tf.unit_distance or volume.default_unit_distance)
-    diagonal = float(np.linalg.norm((shape - 1) * spacing)) or ud
-    threshold = -np.expm1(np.log1p(-VISIBLE) * ud / diagonal)  # α per unit distance
-    ys, zs = (origin[a] + np.arange(shape[a]) * spacing[a] for a in (1, 2))
-    for i0, slab in volume.slabs():
-        seen = np.asarray(tf.evaluate(slab)[1]) >= threshold
-        if clip_planes or clip_box is not None:
-            xs = origin[0] + (i0 + np.arange(len(slab))) * spacing[0]
-            seen &= _kept(np.meshgrid(xs, ys, zs, indexing="ij"), clip_planes, clip_box)
-        for ix in np.flatnonzero(seen.any(axis=(1, 2))):
-            plane = np.zeros((len(yz[0]), len(yz[1])), bool)
-            plane[:shape[1], :shape[2]] = seen[ix]
-            bx = (i0 + ix) // block[0]
-            for a, index in ((1, yz[0][:, None]), (2, yz[1][None, :])):
-                blocks = (cells[1], block[1], cells[2], block[2])
-                lo[a, bx] = np.minimum(lo[a, bx], np.where(plane, index, big).reshape(
-                    blocks).min(axis=(1, 3)))
-                hi[a, bx] = np.maximum(hi[a, bx], np.where(plane, index, -1).reshape(
-                    blocks).max(axis=(1, 3)))
-            shown = plane.reshape(blocks).any(axis=(1, 3))
-            lo[0, bx] = np.where(shown, np.minimum(lo[0, bx], i0 + ix), lo[0, bx])
-            hi[0, bx] = np.where(shown, np.maximum(hi[0, bx], i0 + ix), hi[0, bx])
-    occupied = hi[0] >= 0
-    if not occupied.any() or (occupied.all() and (lo.min(axis=(1, 2, 3)) == 0).all()
-                              and (hi.max(axis=(1, 2, 3)) == shape - 1).all()):
-        return whole, None
-    a = origin + lo[:, occupied].T * spacing
-    b = origin + hi[:, occupied].T * spacing
-    points = np.concatenate([np.where(np.array(corner, bool), b, a)
-                             for corner in np.ndindex(2, 2, 2)])
-    return np.stack([points.min(axis=0), points.max(axis=0)]), points
-
-
-def _kept(xyz, clip_planes, clip_box) -> np.ndarray:
-    """Which world points the clip planes (keeping ``(x − point)·normal ≥ 0``) and the clip
-    box keep."""
-    keep = np.ones(xyz[0].shape, bool)
-    for point, normal in clip_planes:
-        keep &= sum((c - p) * n for c, p, n in zip(xyz, point, normal)) >= 0
-    if clip_box is not None:
-        for c, lo, hi in zip(xyz, *clip_box):
-            keep &= (c >= lo) & (c <= hi)
-    return keep

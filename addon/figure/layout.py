@@ -121,7 +121,7 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
     fw = width_inches(width)
     pt = 1 / 72
     margin, gap = 3 * pt, 4 * pt
-    bar_col = 0.62 if colorbar == "shared" else 0.0
+    bar_col = 0.78 if colorbar == "shared" else 0.0
     under = 0.42 if colorbar == "each" else 0.0
     head = font_size * 1.5 * pt if any(p.title for p in panels) else 0.0
     top = font_size * 1.8 * pt if title else 0.0
@@ -158,8 +158,8 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
     if colorbar == "shared":
         grid_top = fh - margin - top - head
         grid_h = rows * cell + (rows - 1) * gap - head - under
-        cax = fig.add_axes(((fw - margin - bar_col + 0.06) / fw,
-                            (grid_top - 0.9 * grid_h) / fh, 0.1 / fw, 0.8 * grid_h / fh))
+        cax = fig.add_axes(((fw - margin - bar_col + 0.14) / fw,
+                            (grid_top - 0.9 * grid_h) / fh, 0.16 / fw, 0.8 * grid_h / fh))
         _colorbar(cax, panels[0], "vertical", font_size, ink)
     if title:
         fig.suptitle(title, fontsize=font_size + 1, color=ink, y=1 - margin / fh, va="top")
@@ -191,12 +191,19 @@ def _colorbar(cax, panel: Panel, orientation: str, font_size: float, ink) -> Non
                      "xtick.color": ink, "ytick.color": ink, "axes.edgecolor": ink}):
         draw_colorbar(cax, panel.tf, label=panel.label or None, units=panel.units or None,
                       orientation=orientation)
+    data, across = ("y", "x") if orientation == "vertical" else ("x", "y")
+    # sizes fixed now: relative ones ("small") would resolve against rcParams when saved
+    cax.tick_params(axis=data, labelsize=font_size - 1)
+    cax.tick_params(axis=across, labelsize=font_size - 2.5)
+    getattr(cax, f"{data}axis").label.set_fontsize(font_size - 0.5)
+    getattr(cax, f"{across}axis").label.set_fontsize(font_size - 2)
 
 
 def save(fig, path, dpi: float = 300, metadata: dict | None = None) -> Path:
     """Write ``fig`` atomically (format from the suffix): PNG or TIFF at ``dpi`` (the DPI is
     recorded in the file), or PDF/SVG with vector text and lines, fonts embedded and the
-    render as an embedded raster at its own resolution. ``metadata``: matplotlib's."""
+    render as an embedded raster at its own resolution. ``metadata``: matplotlib's, with
+    the keys of the format (SVG takes Dublin Core keys such as Description)."""
     from matplotlib import rc_context
 
     path = Path(path)
@@ -205,23 +212,11 @@ def save(fig, path, dpi: float = 300, metadata: dict | None = None) -> Path:
         raise FigureError(f"{path}: a figure is written as one of {', '.join(FORMATS)}")
     path.parent.mkdir(parents=True, exist_ok=True)
     kwargs = {"dpi": dpi, "facecolor": fig.get_facecolor()}
-    if suffix in (".pdf", ".svg"):
-        kwargs["metadata"] = _vector_metadata(metadata, suffix)
-    elif suffix == ".png" and metadata:
+    if metadata and suffix in (".pdf", ".svg", ".png"):
         kwargs["metadata"] = metadata
-    elif suffix in (".tif", ".tiff"):
+    if suffix in (".tif", ".tiff"):
         kwargs["pil_kwargs"] = {"compression": "tiff_lzw", "dpi": (dpi, dpi)}
     with rc_context({"pdf.fonttype": 42, "ps.fonttype": 42, "svg.fonttype": "none"}), \
             replacing(path, check=check_image) as tmp:
         fig.savefig(tmp, format=suffix.lstrip(".").replace("tiff", "tif"), **kwargs)
     return path
-
-
-def _vector_metadata(metadata, suffix: str):
-    if not metadata:
-        return None
-    if suffix == ".svg":  # matplotlib's SVG writer takes Dublin Core keys
-        keys = {"Title": "Title", "Subject": "Description", "Keywords": "Keywords",
-                "Creator": "Creator"}
-        return {keys[k]: v for k, v in metadata.items() if k in keys}
-    return metadata

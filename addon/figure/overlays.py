@@ -97,9 +97,10 @@ def draw_scalebar(ax, camera, units: str = "", fraction: float = 0.2, length=Non
                       path_effects=_halo(color))
     label = f"{length:g} {units}".strip()
     if camera.projection != "ORTHO":
-        label += " (at centre depth)"
-    text = ax.text((x0 + x1) / 2, y - 0.02 * h, label, color=color, ha="center", va="bottom",
-                   fontsize=fontsize)
+        label += " (at centre)"
+    right = location == "lower right"
+    text = ax.text(x1 if right else x0, y - 0.02 * h, label, color=color, va="bottom",
+                   ha="right" if right else "left", fontsize=fontsize)
     return {"length": length, "pixels": pixels, "line": line, "text": text}
 
 
@@ -168,14 +169,14 @@ def draw_axes(ax, camera, bounds, units: str = "", labels=("x", "y", "z"), color
 def draw_orientation(ax, camera, space: str = "RAS", color="white", fontsize=7,
                      size: float = 0.07) -> dict:
     """Anatomical orientation letters (R/L, A/P, S/I) for data in ``space`` coordinates
-    (``"RAS"``: NIfTI; ``"LPS"``: DICOM): a small triad in the lower-left corner whose arms
+    (``"RAS"``: NIfTI; ``"LPS"``: DICOM): a small triad in the upper-right corner whose arms
     are the world axes projected through ``camera``, each labelled with the letter of the
     direction it points to. Returns {letter: (dx, dy)} of the arm directions on screen."""
     if space not in SPACES:
         raise VolplotError(f"orientation space {space!r}: use one of {sorted(SPACES)}")
     w, h = camera.resolution
     arm = size * min(w, h)
-    ox, oy = -0.5 + 0.08 * min(w, h) + arm, h - 0.5 - 0.08 * min(w, h) - arm
+    ox, oy = w - 0.5 - 0.08 * min(w, h) - arm, -0.5 + 0.08 * min(w, h) + arm
     origin = np.asarray(camera.target, float)
     scale = 1.0 / pixels_per_unit(camera)
     x0, y0, _ = camera.project(origin)

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import volplot
+from volplot.framing import visible_bounds
 
 
 def corner_blob(n=96) -> volplot.Volume:
@@ -37,7 +38,7 @@ def test_the_visible_part_fills_the_frame(empty_scene, view, projection):
 def test_a_tf_that_shows_everything_frames_the_whole_box():
     vol = corner_blob()
     tf = volplot.TransferFunction.from_colormap("magma", vmin=0, vmax=1, opacity="flat")
-    (lo, hi), points = volplot.plotting._render_bounds(vol, tf)
+    (lo, hi), points = visible_bounds(vol, tf)
     assert points is None
     np.testing.assert_allclose(lo, -1.0)
     np.testing.assert_allclose(hi, 96.0)
@@ -47,7 +48,7 @@ def test_the_framed_points_hold_every_shown_voxel():
     vol = corner_blob()
     tf = volplot.TransferFunction.from_colormap("magma", vmin=0, vmax=1, opacity="linear",
                                                 opacity_from=0.05)
-    (lo, hi), points = volplot.plotting._render_bounds(vol, tf)
+    (lo, hi), points = visible_bounds(vol, tf)
     shown = np.argwhere(np.asarray(tf.evaluate(vol.array())[1]) >= 1 / 255 / 96)
     world = np.asarray(vol.origin) + shown * np.asarray(vol.spacing)
     assert (world >= lo - 1e-9).all() and (world <= hi + 1e-9).all()

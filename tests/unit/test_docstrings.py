@@ -8,7 +8,7 @@ import pytest
 MODULES = ["volume", "vdb", "expression", "gridfunc", "transfer", "datastats", "colormaps",
            "colorspace", "opacity", "presets", "ramp_fit", "material", "camera", "caster",
            "metrics", "pixel_filter", "render_settings", "vtk_peer", "readers", "atomic",
-           "file_checks", "module_alias", "provenance", "figure.colorbar", "figure.overlays",
+           "file_checks", "module_alias", "provenance", "framing", "quiet", "figure.colorbar", "figure.overlays",
            "figure.layout"]
 
 

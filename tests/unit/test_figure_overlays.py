@@ -60,7 +60,7 @@ def test_scalebar_perspective_holds_at_the_target_depth():
     ppu = 200 / (36 / 50 * 10)  # width / (sensor / lens · distance)
     assert abs(bar["pixels"] - bar["length"] * ppu) <= 0.5
     assert bar["length"] == overlays.nice_length(0.3 * 200 / ppu)
-    assert "(at centre depth)" in bar["text"].get_text()
+    assert bar["text"].get_text().endswith("µm (at centre)")
 
 
 def test_axes_edges_and_ticks_land_on_the_projected_box():

@@ -1,0 +1,112 @@
+"""Where a view looks: the part of a volume its transfer function shows, inside the clipping.
+
+``volplot.plot`` and the command line frame their cameras here, so a recipe's camera is
+known before anything is rendered.
+
+>>> import numpy as np
+>>> from volplot import Volume
+>>> from volplot.transfer import TransferFunction
+>>> a = np.zeros((32, 32, 32), np.float32); a[4:10, 4:10, 4:10] = 1
+>>> tf = TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity_from=0.5)
+>>> box, points = visible_bounds(Volume.from_array(a), tf)
+>>> box.tolist()
+[[4.0, 4.0, 4.0], [9.0, 9.0, 9.0]]
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .camera import Camera
+from .errors import CameraError
+
+if TYPE_CHECKING:
+    from .transfer import TransferFunction
+    from .volume import Volume
+
+#: A voxel counts as shown when a ray through the whole volume made of voxels like it
+#: would reach this opacity (one 8-bit level).
+VISIBLE = 1 / 255
+FITS = ("visible", "grid")
+
+
+def frame(volume, tf=None, view="figure", projection="PERSP", margin=0.05,
+          resolution=(512, 512), clip_planes=(), clip_box=None, fit="visible") -> Camera:
+    """The camera that shows what ``tf`` shows of ``volume`` inside the clipping
+    (``fit="visible"``) or the whole grid (``fit="grid"``) from ``view``."""
+    if fit not in FITS:
+        raise CameraError(f"fit={fit!r}: use 'visible' (what the transfer function shows) "
+                          "or 'grid' (the whole array)")
+    box, points = visible_bounds(volume, tf if fit == "visible" else None, clip_planes,
+                                 clip_box)
+    return Camera.frame(box, view=view, projection=projection, margin=margin,
+                        resolution=tuple(resolution), points=points)
+
+
+def visible_bounds(volume: Volume, tf: TransferFunction | None = None, clip_planes=(),
+                   clip_box=None):
+    """What a view frames: ``(box, points)``. ``points`` are the corners of the tight boxes
+    of the voxels the transfer function shows (see :data:`VISIBLE`) within each block of a
+    grid of at most 64 blocks per axis, inside the clip planes and box; ``box`` is their
+    bounding box. The view's margin
+    holds the trilinear fall-off beyond them. The whole grid with its one-voxel fall-off
+    (and no points) when the TF shows everything or nothing, or for label maps
+    (``tests/bpy/test_framing.py``: the visible part fills the frame and nothing visible
+    is cut off)."""
+    spacing = np.asarray(volume.spacing, float)
+    origin = np.asarray(volume.origin, float)
+    shape = np.array(volume.shape)
+    whole = np.stack([origin - spacing, origin + shape * spacing])
+    if tf is None or volume.is_labels:
+        return whole, None
+    block = np.maximum(1, -(-shape // 64))
+    cells = tuple(-(-shape // block))
+    lo = np.full((3, *cells), np.iinfo(np.int64).max)
+    hi = np.full((3, *cells), -1)
+    yz = [np.arange(cells[a] * block[a]) for a in (1, 2)]
+    big = np.iinfo(np.int64).max
+    ud = float(tf.unit_distance or volume.default_unit_distance)
+    diagonal = float(np.linalg.norm((shape - 1) * spacing)) or ud
+    threshold = -np.expm1(np.log1p(-VISIBLE) * ud / diagonal)  # α per unit distance
+    ys, zs = (origin[a] + np.arange(shape[a]) * spacing[a] for a in (1, 2))
+    for i0, slab in volume.slabs():
+        seen = np.asarray(tf.evaluate(slab)[1]) >= threshold
+        if clip_planes or clip_box is not None:
+            xs = origin[0] + (i0 + np.arange(len(slab))) * spacing[0]
+            seen &= _kept(np.meshgrid(xs, ys, zs, indexing="ij"), clip_planes, clip_box)
+        for ix in np.flatnonzero(seen.any(axis=(1, 2))):
+            plane = np.zeros((len(yz[0]), len(yz[1])), bool)
+            plane[:shape[1], :shape[2]] = seen[ix]
+            bx = (i0 + ix) // block[0]
+            for a, index in ((1, yz[0][:, None]), (2, yz[1][None, :])):
+                blocks = (cells[1], block[1], cells[2], block[2])
+                lo[a, bx] = np.minimum(lo[a, bx], np.where(plane, index, big).reshape(
+                    blocks).min(axis=(1, 3)))
+                hi[a, bx] = np.maximum(hi[a, bx], np.where(plane, index, -1).reshape(
+                    blocks).max(axis=(1, 3)))
+            shown = plane.reshape(blocks).any(axis=(1, 3))
+            lo[0, bx] = np.where(shown, np.minimum(lo[0, bx], i0 + ix), lo[0, bx])
+            hi[0, bx] = np.where(shown, np.maximum(hi[0, bx], i0 + ix), hi[0, bx])
+    occupied = hi[0] >= 0
+    if not occupied.any() or (occupied.all() and (lo.min(axis=(1, 2, 3)) == 0).all()
+                              and (hi.max(axis=(1, 2, 3)) == shape - 1).all()):
+        return whole, None
+    a = origin + lo[:, occupied].T * spacing
+    b = origin + hi[:, occupied].T * spacing
+    points = np.concatenate([np.where(np.array(corner, bool), b, a)
+                             for corner in np.ndindex(2, 2, 2)])
+    return np.stack([points.min(axis=0), points.max(axis=0)]), points
+
+
+def _kept(xyz, clip_planes, clip_box) -> np.ndarray:
+    """Which world points the clip planes (keeping ``(x − point)·normal ≥ 0``) and the clip
+    box keep."""
+    keep = np.ones(xyz[0].shape, bool)
+    for point, normal in clip_planes:
+        keep &= sum((c - p) * n for c, p, n in zip(xyz, point, normal)) >= 0
+    if clip_box is not None:
+        for c, lo, hi in zip(xyz, *clip_box):
+            keep &= (c >= lo) & (c <= hi)
+    return keep

@@ -1,0 +1,125 @@
+"""`volplot render`: a figure or a bare render in one command, its sidecar, the remake from
+the sidecar, quiet output and one-line errors (issue: publication figures)."""
+
+import json
+import re
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from volplot.provenance import file_sha256, read_sidecar
+
+
+def run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "volplot", *args], capture_output=True,
+                          text=True, timeout=300, cwd=cwd)
+
+
+@pytest.fixture
+def nifti(tmp_path):
+    import nibabel
+
+    x, y, z = np.meshgrid(*[np.linspace(-1, 1, 28)] * 3, indexing="ij")
+    a = (np.exp(-3 * (x**2 + 2 * y**2 + 1.5 * z**2)) * 100).astype(np.float32)
+    image = nibabel.Nifti1Image(a, np.diag([2.0, 2.0, 2.5, 1.0]))
+    image.header.set_xyzt_units("mm")
+    path = tmp_path / "project" / "brain.nii.gz"
+    path.parent.mkdir()
+    image.to_filename(path)
+    return path
+
+
+FIGURE = ("--colorbar", "--scalebar", "--axes", "--orientation", "RAS", "--size", "96x80",
+          "--samples", "2", "--opacity-from", "30%", "--title", "A blob", "--label",
+          "intensity")
+
+
+def test_one_command_makes_a_journal_pdf_with_its_recipe(nifti):
+    out = nifti.parent / "fig.pdf"
+    proc = run("render", str(nifti), *FIGURE, "-o", str(out))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip().splitlines() == [proc.stdout.strip()]  # one line, no chatter
+    assert "Saved:" not in proc.stdout + proc.stderr and "Fra:" not in proc.stdout
+    pdf = out.read_bytes()
+    assert b"/Subtype /Image" in pdf and b"/FontFile2" in pdf  # raster render, vector text
+    recipe = read_sidecar(out)
+    assert recipe.input["path"] == "brain.nii.gz"  # relative: the folder can move
+    assert recipe.input["sha256"] == file_sha256(nifti)
+    assert recipe.figure["colorbar"] and recipe.figure["axes"] and recipe.figure["scalebar"]
+    assert recipe.to_camera().resolution == (96, 80)
+    assert b"Keywords" in pdf  # the recipe rides in the PDF too
+
+
+def test_svg_keeps_every_label_as_text(nifti):
+    out = nifti.parent / "fig.svg"
+    proc = run("render", str(nifti), *FIGURE, "-o", str(out))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    root = ET.parse(out).getroot()
+    texts = " ".join("".join(t.itertext()) for t in root.iter() if t.tag.endswith("text"))
+    for expected in ("A blob", "intensity", "opacity", "mm (at centre)", "x [mm]", "R"):
+        assert expected in texts, (expected, texts)
+    assert sum(e.tag.endswith("image") for e in root.iter()) == 2  # the render and the bar
+
+
+def test_the_sidecar_remakes_the_same_pixels_after_the_folder_moved(nifti, tmp_path):
+    out = nifti.parent / "render.png"
+    proc = run("render", str(nifti), "--size", "64x48", "--samples", "4", "-o", str(out))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    first = np.asarray(Image.open(out))
+    moved = tmp_path / "elsewhere"
+    shutil.move(nifti.parent, moved)
+    proc = run("render", "--from", str(moved / "render.png.json"), "-o",
+               str(moved / "again.png"))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    np.testing.assert_array_equal(np.asarray(Image.open(moved / "again.png")), first)
+    with Image.open(moved / "again.png") as im:  # the PNG carries its recipe too
+        assert json.loads(im.text["volplot"])["input"]["sha256"] == file_sha256(
+            moved / "brain.nii.gz")
+
+
+def test_a_changed_input_is_refused_unless_allowed(nifti):
+    out = nifti.parent / "render.png"
+    assert run("render", str(nifti), "--size", "32x32", "--samples", "1",
+               "-o", str(out)).returncode == 0
+    data = bytearray(nifti.read_bytes())
+    data[-1] ^= 0xFF
+    nifti.write_bytes(bytes(data))
+    proc = run("render", "--from", str(out) + ".json")
+    assert proc.returncode == 2 and "modified since the figure was made" in proc.stderr
+
+
+def test_check_and_verbose(nifti):
+    out = nifti.parent / "c.exr"
+    proc = run("render", str(nifti), "--preset", "check", "--size", "40x40", "--check",
+               "--tolerance", "1e-2", "-o", str(out), "--verbose")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert re.search(r"rmse\s+[0-9.e-]+", proc.stdout)
+    assert "Saved:" in proc.stdout + proc.stderr  # --verbose shows Blender's own lines
+
+
+@pytest.mark.parametrize("args, message", [
+    (("missing.nii", "-o", "x.png"), "does not exist"),
+    (("{nifti}", "-o", "x.jpg"), "write one of"),
+    (("{nifti}", "--size", "10", "-o", "x.png"), "WIDTHxHEIGHT"),
+    (("{nifti}", "--colorbar", "-o", "x.exr"), "bare linear render"),
+    (("{nifti}", "--bogus", "-o", "x.png"), "unrecognized arguments: --bogus"),
+    (("{nifti}",), "-o OUT"),
+    (("--from", "nothing.json"), "no provenance sidecar"),
+])
+def test_errors_are_one_line_with_status_2(nifti, args, message):
+    proc = run("render", *[a.format(nifti=nifti) for a in args], cwd=nifti.parent)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], proc.stderr
+
+
+def test_help_is_plain_text():
+    for args in (("--help",), ("render", "--help"), ("info", "--help")):
+        proc = run(*args)
+        assert proc.returncode == 0 and "``" not in proc.stdout and ":func:" not in proc.stdout
+    assert ".vdb file" not in run("info", "--help").stdout
