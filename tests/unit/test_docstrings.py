@@ -8,8 +8,8 @@ import pytest
 MODULES = ["volume", "vdb", "expression", "gridfunc", "transfer", "datastats", "colormaps",
            "colorspace", "opacity", "presets", "ramp_fit", "material", "camera", "caster",
            "metrics", "pixel_filter", "render_settings", "vtk_peer", "readers", "atomic",
-           "file_checks", "module_alias", "provenance", "framing", "quiet", "figure.colorbar", "figure.overlays",
-           "figure.layout"]
+           "file_checks", "module_alias", "provenance", "framing", "quiet", "figure.colorbar",
+           "figure.overlays", "figure.layout"]
 
 
 @pytest.mark.parametrize("name", MODULES)
