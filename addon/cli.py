@@ -90,7 +90,7 @@ def render(args) -> int:
 
 
 def _first_render(args):
-    from . import framing, provenance, render_job
+    from . import framing, render_job
     from .render_settings import preset
     from .volume import as_volume
 
@@ -100,24 +100,24 @@ def _first_render(args):
         raise VolplotError("give the output file with -o OUT.{png,tif,exr,pdf,svg}")
     out = Path(args.out)
     options = {"labels": True} if args.labels else {}
-    source = args.input
-    expression = not _is_file_like(source)
-    bounds, shape = ((-1, 1),) * 3, (args.voxels,) * 3
-    volume = as_volume(source, bounds=bounds, shape=shape, frame=args.frame, **options)
+    expression = not render_job._is_path(args.input)
+    sampling = {"bounds": ((-1, 1),) * 3, "shape": (args.voxels,) * 3} if expression else {}
+    volume = as_volume(args.input, frame=args.frame, **sampling, **options)
     tf = _transfer_function(args, volume)
     size = _size(args.size)
-    camera = framing.frame(volume, tf, view=args.view, projection=args.projection,
-                           resolution=size, margin=0.14 if args.axes else 0.05)
-    changes = {"samples": args.samples, "background": _background(args.background)}
-    settings = preset(args.preset, **changes)
-    folder = out.parent if str(out.parent) else Path(".")
-    described = (provenance.describe_input(source, folder, bounds=bounds, shape=shape)
-                 if expression else
-                 provenance.describe_input(source, folder, frame=args.frame, **options))
-    figure = {"colorbar": args.colorbar, "scalebar": args.scalebar, "axes": args.axes,
+    views = args.views.split(",") if args.views else [args.view]
+    cameras = [framing.frame(volume, tf, view=v, projection=args.projection, resolution=size,
+                             margin=0.14 if args.axes else 0.05) for v in views]
+    settings = preset(args.preset, samples=args.samples,
+                      background=_background(args.background))
+    figure = {"colorbar": args.colorbar, "scalebar": "first" if args.scalebar and
+              len(views) > 1 else args.scalebar, "axes": args.axes,
               "title": args.title or "", "width": args.width, "dpi": args.dpi,
-              "label": args.label or "", "space": args.orientation}
-    recipe = provenance.Recipe(described, tf, camera, settings, figure)
+              "label": args.label or "", "space": args.orientation,
+              "background": _background(args.figure_background)}
+    folder = out.parent if str(out.parent) else Path(".")
+    recipe = render_job.recipe_for(args.input, volume, tf, cameras, settings, figure, folder,
+                                   {**sampling, **options})
     return render_job.run(recipe, out, volume=volume, check=args.check)
 
 
@@ -131,12 +131,6 @@ def _remake(args):
     out = Path(args.out) if args.out else default
     volume = render_job.load_input(recipe, sidecar.parent, args.allow_changed_input)
     return render_job.run(recipe, out, volume=volume, check=args.check)
-
-
-def _is_file_like(source: str) -> bool:
-    from .volume import _looks_like_path
-
-    return _looks_like_path(source) or Path(source).exists()
 
 
 def _transfer_function(args, volume):
@@ -263,6 +257,8 @@ def _render_parser(sub) -> None:
                     "expression (default 64)")
     view = r.add_argument_group("view and render")
     view.add_argument("--view", default="figure", help="+x, -x, +y, -y, +z, -z, iso, figure")
+    view.add_argument("--views", help="several views, one panel each, e.g. +x,+z,+y (with "
+                      "--projection ORTHO: plain axes in world units)")
     view.add_argument("--projection", default="PERSP", choices=["PERSP", "ORTHO"])
     view.add_argument("--size", default="800x800", help="render size WxH in pixels")
     view.add_argument("--preset", default="publication",
@@ -281,6 +277,9 @@ def _render_parser(sub) -> None:
     fig.add_argument("--width", default="single",
                      help="single (89 mm), double (183 mm), or e.g. 120mm, 3.5in")
     fig.add_argument("--dpi", type=float, default=300, help="raster resolution (default 300)")
+    fig.add_argument("--figure-background", default="white",
+                     help="the figure's colour around the renders: white, black, transparent "
+                     "or linear R,G,B")
     r.add_argument("--check", action="store_true",
                    help="also compare Cycles with the reference caster; exit 1 past --tolerance")
     r.add_argument("--tolerance", type=float, default=1e-3, help="largest RMSE that passes")

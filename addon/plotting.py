@@ -10,7 +10,9 @@ True
 from __future__ import annotations
 
 import json
+from contextlib import contextmanager
 from dataclasses import dataclass
+from pathlib import Path
 
 import bpy
 import numpy as np
@@ -89,6 +91,43 @@ class Plot:
             changes.setdefault("volume_bounces", LIT_BOUNCES)
         return render(preset, scene=self.scene, resolution=resolution, samples=samples,
                       paths=paths, **changes)
+
+    def figure(self, path, views=None, projection: str = "ORTHO", preset: str = "publication",
+               samples=None, background=(0.0, 0.0, 0.0), check: bool = False, **layout):
+        """A journal figure of this plot at ``path`` (.pdf, .svg, .png or .tif), one panel
+        per view (default: the scene camera), with its provenance sidecar ``path.json``.
+
+        ``layout``: colorbar, scalebar (True, or "first" panel only), axes, title, titles,
+        label, width ("single", "double", mm), dpi, space ("RAS"/"LPS" letters) and
+        background (the figure's colour; "transparent"). Rendered in a scratch scene that
+        is removed afterwards: this plot's scene is not touched.
+
+        >>> p = plot("exp(-4*(x*x + y*y + z*z))", shape=(16, 16, 16), empty=True,
+        ...          resolution=(48, 40))
+        >>> out = p.figure("out/doctest-views.pdf", views=["+x", "+z"], samples=1,
+        ...                colorbar=True, scalebar=True, axes=True)  # doctest: +SKIP
+        """
+        from . import render_job
+        from .render_settings import preset as make_preset
+
+        unknown = set(layout) - set(render_job.FIGURE_DEFAULTS) - {"titles"}
+        if unknown:
+            raise SceneError(f"unknown figure options {sorted(unknown)}; known: "
+                             f"{sorted(render_job.FIGURE_DEFAULTS)}")
+        tf = read_material(self.object.data.materials[0])[0]
+        cameras = [read_camera(self.scene)] if not views else [
+            frame_view(self.volume, tf, v, projection, 0.14 if layout.get("axes") else 0.05,
+                       self.camera.resolution, self.clip_planes, self.clip_box)
+            for v in views]
+        if len(cameras) > 1 and layout.get("scalebar") is True:
+            layout["scalebar"] = "first"
+        layout.update(clip_planes=[[list(a), list(b)] for a, b in self.clip_planes],
+                      clip_box=None if self.clip_box is None else
+                      [list(c) for c in self.clip_box])
+        settings = make_preset(preset, samples=samples, background=background)
+        recipe = render_job.recipe_for(None, self.volume, tf, cameras, settings, layout,
+                                       Path(path).parent)
+        return render_job.run(recipe, path, volume=self.volume, check=check)
 
     def reference(self, background=(0.0, 0.0, 0.0), filtered: bool = False, filter_samples=5,
                   **options) -> np.ndarray:
@@ -171,25 +210,36 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
     ud = float(unit_distance or tf.unit_distance or volume.default_unit_distance)
     camera = frame_view(volume, tf, view, projection, margin, resolution, clip_planes,
                         clip_box, fit)
-    window = bpy.context.window
-    window_scene = window.scene if window is not None else None
-    before = {kind: set(getattr(bpy.data, kind)) for kind in _CREATED}
-    try:
+    with scratch(keep=True):
         scene = new_scene(resolution=resolution) if empty else (scene or bpy.context.scene)
         obj = add_to_scene(volume, tf, name=name, scene=scene, unit_distance=ud,
                            clip_planes=clip_planes, clip_box=clip_box, mode=mode, cull=cull)
         set_camera(camera, scene)
         if mode == "lit":
             add_key_light(light, scene=scene)
-    except BaseException:
-        if window is not None and window.scene != window_scene:
-            window.scene = window_scene
-        for kind in _CREATED:  # scenes and objects first, then the data they used
-            blocks = getattr(bpy.data, kind)
-            for block in set(blocks) - before[kind]:
-                blocks.remove(block)
-        raise
     return Plot(volume, tf, camera, obj, ud, tuple(clip_planes), clip_box, mode)
+
+
+@contextmanager
+def scratch(keep: bool = False):
+    """Data-blocks made inside the block (scenes, objects and their data) are removed when
+    it ends, and the window gets its scene back; with ``keep`` only if the block fails
+    (any error, not only volplot's)."""
+    window = bpy.context.window
+    window_scene = window.scene if window is not None else None
+    before = {kind: set(getattr(bpy.data, kind)) for kind in _CREATED}
+    failed = True
+    try:
+        yield
+        failed = False
+    finally:
+        if failed or not keep:
+            if window is not None and window.scene != window_scene:
+                window.scene = window_scene
+            for kind in _CREATED:  # scenes and objects first, then the data they used
+                blocks = getattr(bpy.data, kind)
+                for block in set(blocks) - before[kind]:
+                    blocks.remove(block)
 
 
 def frame_object(obj, view: str = "figure", projection: str = "PERSP", scene=None,

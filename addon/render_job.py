@@ -21,7 +21,8 @@ from .errors import VolplotError
 #: Figure options a recipe records (the keys of ``Recipe.figure``) and their defaults.
 FIGURE_DEFAULTS = {"colorbar": False, "scalebar": False, "axes": False, "title": "",
                    "width": "single", "dpi": 300, "label": "", "space": None,
-                   "background": [1.0, 1.0, 1.0]}
+                   "background": [1.0, 1.0, 1.0], "panels": None, "titles": None,
+                   "clip_planes": (), "clip_box": None}
 BARE = (".png", ".tif", ".tiff", ".exr")
 FIGURES = (".png", ".tif", ".tiff", ".pdf", ".svg")
 
@@ -58,29 +59,83 @@ def is_figure(output: Path, figure: dict) -> bool:
 def run(recipe: provenance.Recipe, output, volume=None, check: bool = False,
         sidecar_folder=None) -> JobResult:
     """Make ``output`` from ``recipe`` (``volume``: the input already read, else it is read
-    from the recipe's input, found from ``sidecar_folder``, default the output's folder)."""
-    from .plotting import plot
+    from the recipe's input, found from ``sidecar_folder``, default the output's folder).
+
+    ``recipe.figure["panels"]`` (a list of camera dicts) makes one panel per camera, all
+    rendered from the same scene; otherwise the one panel is ``recipe.camera``.
+    """
+    from .camera import Camera
+    from .plotting import plot, scratch
     from .scene import set_camera
 
     output = Path(output)
     figure = {**FIGURE_DEFAULTS, **(recipe.figure or {})}
-    as_figure = is_figure(output, figure)
+    cameras = [Camera(**_camera_args(c)) for c in figure.get("panels") or []] \
+        or [recipe.to_camera()]
+    as_figure = is_figure(output, figure) or len(cameras) > 1
+    if output.suffix.lower() == ".exr" and as_figure:
+        raise JobError(f"{output}: an EXR holds one bare render; write the figure as .pdf, "
+                       ".svg, .png or .tif")
     if volume is None:
         volume = load_input(recipe, sidecar_folder or output.parent)
-    tf, camera, settings = recipe.transfer(), recipe.to_camera(), recipe.settings()
-    p = plot(volume, cmap=tf, resolution=camera.resolution, empty=True,
-             unit_distance=tf.unit_distance)
-    set_camera(camera, p.scene)
-    p.camera = camera
-    paths = [] if as_figure else [output]
-    result = p.render(settings, path=paths[0] if paths else None)
+    tf, settings = recipe.transfer(), recipe.settings()
+    images, seconds = [], 0.0
+    with scratch():  # a scene of the job's own, removed afterwards
+        p = plot(volume, cmap=tf, resolution=cameras[0].resolution, empty=True,
+                 unit_distance=tf.unit_distance, clip_planes=_planes(figure["clip_planes"]),
+                 clip_box=figure["clip_box"])
+        for camera in cameras:
+            set_camera(camera, p.scene)
+            p.camera = camera
+            result = p.render(settings, path=None if as_figure else output)
+            images.append(result.rgba)
+            seconds += result.seconds
+        comparison = p.check() if check else None
     if as_figure:
-        _write_figure(output, p, result.rgba, figure, recipe)
+        _write_figure(output, p, list(zip(images, cameras)), figure, recipe)
     elif output.suffix.lower() == ".png":
         provenance.embed_png(output, recipe)
     sidecar = provenance.write_sidecar(output, recipe)
-    comparison = p.check() if check else None
-    return JobResult(output, sidecar, recipe, result.seconds, comparison)
+    return JobResult(output, sidecar, recipe, seconds, comparison)
+
+
+def _camera_args(d: dict) -> dict:
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
+
+
+def _planes(planes):
+    return tuple((tuple(point), tuple(normal)) for point, normal in planes or ())
+
+
+def recipe_for(source, volume, tf, cameras, settings, figure: dict, folder,
+               reader_options=None) -> provenance.Recipe:
+    """The recipe of an output in ``folder``: ``source`` is the expression or path the
+    volume was read from (None: the file in the volume's provenance, else the array
+    itself, which makes a recipe that cannot be remade); several ``cameras`` become
+    ``figure["panels"]``."""
+    import dataclasses
+
+    options = dict(reader_options or {})
+    inp = volume.provenance if source is None else {}
+    if source is None and inp.get("source") == "file":
+        source = inp["file"]
+    if source is None:
+        described = provenance.describe_input(volume, folder)
+    elif isinstance(source, str) and not _is_path(source):
+        described = provenance.describe_input(source, folder, **options)
+    else:
+        described = provenance.describe_input(source, folder,
+                                              frame=volume.provenance.get("frame"), **options)
+    figure = dict(figure)
+    if len(cameras) > 1:
+        figure["panels"] = [dataclasses.asdict(c) for c in cameras]
+    return provenance.Recipe(described, tf, cameras[0], settings, figure)
+
+
+def _is_path(text: str) -> bool:
+    from .volume import _looks_like_path
+
+    return _looks_like_path(text) or Path(text).exists()
 
 
 def load_input(recipe: provenance.Recipe, folder, allow_changed: bool = False):
@@ -99,18 +154,22 @@ def load_input(recipe: provenance.Recipe, folder, allow_changed: bool = False):
     return as_volume(frames, frame=inp.get("frame")) if isinstance(frames, list) else frames
 
 
-def _write_figure(output: Path, p, rgba, figure: dict, recipe) -> None:
+def _write_figure(output: Path, p, renders, figure: dict, recipe) -> None:
     from .figure.layout import Panel, compose, save
     from .framing import visible_bounds
 
     volume = p.volume
-    box = visible_bounds(volume, p.tf)[0]  # what the view frames; the grid box if all shows
-    bounds = (tuple(np.maximum(box[0], volume.bounds[0])),
+    box = visible_bounds(volume, p.tf, _planes(figure["clip_planes"]), figure["clip_box"])[0]
+    bounds = (tuple(np.maximum(box[0], volume.bounds[0])),  # what the views frame
               tuple(np.minimum(box[1], volume.bounds[1])))
-    panel = Panel(rgba, p.camera, p.tf, bounds=bounds, units=volume.units,
-                  label=figure["label"] or volume.name, space=figure["space"])
+    titles = list(figure.get("titles") or [])
+    panels = [Panel(rgba, camera, p.tf, bounds=bounds, units=volume.units,
+                    label=figure["label"] or volume.name, space=figure["space"],
+                    value_units=str(volume.provenance.get("value_units") or ""),
+                    title=titles[k] if k < len(titles) else "")
+              for k, (rgba, camera) in enumerate(renders)]
     background = figure["background"]
-    fig = compose([panel], width=figure["width"], scalebar=figure["scalebar"],
+    fig = compose(panels, width=figure["width"], scalebar=figure["scalebar"],
                   axes=figure["axes"], title=figure["title"] or None,
                   colorbar="shared" if figure["colorbar"] else None,
                   background=None if background == "transparent" else background)

@@ -27,6 +27,9 @@ STRUCTS = ("render", "render.image_settings", "render.image_settings.view_settin
 #: Pointers a render may change (restored as data-blocks, not copied).
 POINTERS = ("world",)
 _SCALARS = {"BOOLEAN", "INT", "FLOAT", "STRING", "ENUM"}
+#: Settings no render changes whose reading makes noise: builds without OpenImageDenoise
+#: (Debian's) hold a denoiser value their enum lacks, and Blender warns on every read.
+_UNTOUCHED = {("cycles", "denoiser"), ("cycles", "preview_denoiser")}
 
 
 def _resolve(scene, path: str):
@@ -53,6 +56,8 @@ def snapshot(scene) -> dict:
         if struct is None:  # not in this Blender version
             continue
         for prop in _writable(struct):
+            if (path, prop.identifier) in _UNTOUCHED:
+                continue
             value = getattr(struct, prop.identifier)
             if prop.type == "ENUM" and prop.is_enum_flag:
                 value = set(value)

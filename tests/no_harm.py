@@ -15,13 +15,16 @@ def user_session(command, home: Path, timeout: int = 900) -> dict:
     proc = subprocess.run(command, env=env, capture_output=True, text=True, timeout=timeout)
     line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("FACTS ")), None)
     assert line, proc.stdout[-3000:] + proc.stderr[-3000:]
-    return json.loads(line[6:])
+    facts = json.loads(line[6:])
+    facts["stdout_tail"], facts["returncode"] = proc.stdout[-3000:], proc.returncode
+    return facts
 
 
 def assert_no_harm(facts: dict) -> None:
     """What a user must find after the session: everything ran, one module per name, the
     extension and its files intact, the user's scene and settings as they were."""
     assert not facts["errors"], "\n".join(facts["errors"])
+    assert facts["returncode"] == 0, facts["stdout_tail"]
     assert facts["volplot_in_extension"], facts["volplot_file"]
     assert {"volplot.transfer", "volplot.plotting", "volplot.readers.nifti"} <= set(
         facts["modules"]), facts["unimportable"]

@@ -38,10 +38,20 @@ if [ "${1:-}" = "--as-user" ]; then
   chroot "$root" blender --version 2>/dev/null | head -n 1
   chroot "$root" "${user[@]}" --command extension install-file -r user_default -e \
     "/opt/volplot/dist/$zip"
-  exec chroot "$root" "${user[@]}" --python-exit-code 1 --python \
+  chroot "$root" "${user[@]}" --python-exit-code 1 --python \
     /opt/volplot/repo/tests/user_session.py -- /opt/volplot/repo
+  # the command line inside Blender, exactly as README.md gives it
+  mkdir -p "$work/out"
+  chroot "$root" "${user[@]}" --python-exit-code 1 --python-expr \
+    "import sys, volplot.cli; sys.exit(volplot.cli.main(sys.argv[sys.argv.index('--') + 1:]))" \
+    -- render "exp(-4*(x*x + y*y + z*z))" --voxels 24 --size 48x48 --samples 2 --colorbar \
+    --scalebar -o /opt/volplot/out/fig.pdf
+  echo "CLI exit $? $(stat -c %s "$work/out/fig.pdf" 2>/dev/null) $(stat -c %s \
+    "$work/out/fig.pdf.json" 2>/dev/null)"
+  exit 0
 fi
-tests=(tests/bpy/test_fidelity.py tests/bpy/test_guest.py tests/bpy/test_scene.py tests/bpy/test_vertical_slice.py
+tests=(tests/bpy/test_fidelity.py tests/bpy/test_guest.py tests/bpy/test_scene.py
+       tests/bpy/test_vertical_slice.py tests/bpy/test_framing.py
        tests/bpy/test_placement.py tests/bpy/test_labels.py tests/bpy/test_lit.py
        tests/bpy/test_outputs.py tests/bpy/test_culled_render.py tests/bpy/test_workers_bpy.py)
 args=$(python3 -c 'import json, sys; print(json.dumps(sys.argv[1:]))' -q -p no:cacheprovider \

@@ -45,12 +45,12 @@ def displayed_colors(tf, s):
 
 
 def _axis_label(label=None, units=None):
-    """The label text: ``label`` with ``units`` in brackets; None when both are None.
+    """The label text: ``label`` with ``units`` in parentheses; None when both are None.
 
     >>> _axis_label("density", "g/cm³"), _axis_label("density"), _axis_label(None, "K")
-    ('density [g/cm³]', 'density', '[K]')
+    ('density (g/cm³)', 'density', '(K)')
     """
-    parts = [str(p) for p in (label, None if units is None else f"[{units}]") if p is not None]
+    parts = [str(p) for p in (label, None if units is None else f"({units})") if p is not None]
     return " ".join(parts) or None
 
 

@@ -44,7 +44,8 @@ class Panel:
 
     ``image``: Cycles' linear RGBA (H, W, 4), row 0 at the top (``RenderResult.rgba``);
     ``camera``: the camera it was rendered with; ``bounds``: the world box the axes show;
-    ``space``: "RAS" or "LPS" for orientation letters; ``label``: the quantity's name.
+    ``space``: "RAS" or "LPS" for orientation letters; ``label``: the quantity's name and
+    ``value_units`` its units (``units`` are the world's: the scale bar's and the axes').
     """
 
     image: np.ndarray
@@ -54,6 +55,7 @@ class Panel:
     units: str = ""
     title: str = ""
     label: str = ""
+    value_units: str = ""
     space: str | None = None
     overlays: dict = field(default_factory=dict)
 
@@ -94,16 +96,19 @@ def display_image(rgba, background=(1.0, 1.0, 1.0)) -> np.ndarray:
 
 
 def compose(panels, *, columns: int | None = None, width="single", colorbar="shared",
-            scalebar: bool = False, axes: bool = False, letters: bool | None = None,
+            scalebar: bool | str = False, axes: bool = False, letters: bool | None = None,
             title: str | None = None, background=None, font_size: float = 7.0,
             text_color=None):
     """A matplotlib Figure of ``panels`` in a grid (``columns``, default all in one row).
 
     ``colorbar``: "shared" (one bar right of the grid, from the first panel's TF), "each"
-    (one under every panel) or None. ``letters``: panel letters a, b, … (default: when
-    there are several panels). ``background``: the figure's linear RGB colour; None is a
-    transparent figure (the renders keep their alpha). Overlays are placed in each render's
-    pixels through its camera; what they drew is kept in ``panel.overlays``.
+    (one under every panel) or None. ``scalebar``: True (every panel), "first" or
+    False. ``axes``: plain axes in world units around axis-aligned orthographic views,
+    the projected bounding box with ticks in other views. ``letters``: panel letters a,
+    b, … (default: when there are several panels). ``background``: the figure's linear
+    RGB colour; None is a transparent figure (the renders keep their alpha). Overlays are
+    placed in each render's pixels through its camera; what they drew is kept in
+    ``panel.overlays``.
     """
     from matplotlib.figure import Figure
 
@@ -123,12 +128,14 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
     margin, gap = 3 * pt, 4 * pt
     bar_col = 0.78 if colorbar == "shared" else 0.0
     under = 0.42 if colorbar == "each" else 0.0
-    head = font_size * 1.5 * pt if any(p.title for p in panels) else 0.0
+    head = font_size * 1.5 * pt if any(p.title for p in panels) or letters else 0.0
     top = font_size * 1.8 * pt if title else 0.0
-    pw = (fw - 2 * margin - bar_col - (cols - 1) * gap) / cols
+    framed = axes and any(overlays.axis_aligned(p.camera) for p in panels)
+    pad_left, pad_bottom = (font_size * 4.6 * pt, font_size * 3.6 * pt) if framed else (0, 0)
+    pw = (fw - 2 * margin - bar_col - (cols - 1) * gap - cols * pad_left) / cols
     aspect = max(p.image.shape[0] / p.image.shape[1] for p in panels)
     ph = pw * aspect
-    cell = head + ph + under
+    cell = head + ph + under + pad_bottom
     fh = top + rows * cell + (rows - 1) * gap + 2 * margin
     if pw <= 0.3:
         raise FigureError(f"{fw / _MM:.0f} mm is too narrow for {cols} panels; use a wider "
@@ -140,15 +147,17 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
     fig.patch.set_facecolor(face)
     for k, p in enumerate(panels):
         r, c = divmod(k, cols)
-        left = margin + c * (pw + gap)
+        left = margin + c * (pw + gap + pad_left) + pad_left
         bottom = fh - margin - top - r * (cell + gap) - head - ph
         ax = fig.add_axes((left / fw, bottom / fh, pw / fw, ph / fh))
         overlays.show_render(ax, display_image(p.image, background))
-        p.overlays = _draw_overlays(ax, p, scalebar, axes, font_size)
+        bar = scalebar is True or (scalebar == "first" and k == 0)
+        p.overlays = _draw_overlays(ax, p, bar, axes, font_size, ink)
         if p.title:
             ax.set_title(p.title, fontsize=font_size, color=ink, pad=2)
         if letters:
-            fig.text(left / fw, (bottom + ph + head) / fh, string.ascii_lowercase[k % 26],
+            fig.text((left - pad_left) / fw, (bottom + ph + head) / fh,
+                     string.ascii_lowercase[k % 26],
                      fontsize=font_size + 2, fontweight="bold", color=ink, ha="left",
                      va="top")
         if colorbar == "each":
@@ -166,17 +175,27 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
     return fig
 
 
-def _draw_overlays(ax, panel: Panel, scalebar: bool, axes: bool, font_size: float) -> dict:
+def _draw_overlays(ax, panel: Panel, scalebar: bool, axes: bool, font_size: float,
+                   ink) -> dict:
+    """Scale bar, axes (plain axes in world units for axis-aligned orthographic views, the
+    projected bounding box otherwise) and orientation letters of one panel."""
     drawn = {}
+    aligned = overlays.axis_aligned(panel.camera) is not None
     if scalebar:
         drawn["scalebar"] = overlays.draw_scalebar(ax, panel.camera, panel.units,
                                                    fontsize=font_size - 1)
-    if axes:
+    if axes and aligned:
+        drawn["axes"] = overlays.draw_frame_axes(ax, panel.camera, panel.units,
+                                                 fontsize=font_size - 0.5, color=ink)
+    elif axes:
         if panel.bounds is None:
             raise FigureError("axes need the data's bounds (Panel.bounds = (lo, hi))")
         drawn["axes"] = overlays.draw_axes(ax, panel.camera, panel.bounds, panel.units,
                                            fontsize=font_size - 1.5)
-    if panel.space:
+    if panel.space and aligned:
+        drawn["orientation"] = overlays.draw_side_letters(ax, panel.camera, panel.space,
+                                                          fontsize=font_size)
+    elif panel.space:
         drawn["orientation"] = overlays.draw_orientation(ax, panel.camera, panel.space,
                                                          fontsize=font_size - 1)
     return drawn
@@ -189,8 +208,8 @@ def _colorbar(cax, panel: Panel, orientation: str, font_size: float, ink) -> Non
 
     with rc_context({"font.size": font_size - 1, "text.color": ink, "axes.labelcolor": ink,
                      "xtick.color": ink, "ytick.color": ink, "axes.edgecolor": ink}):
-        draw_colorbar(cax, panel.tf, label=panel.label or None, units=panel.units or None,
-                      orientation=orientation)
+        draw_colorbar(cax, panel.tf, label=panel.label or None,
+                      units=panel.value_units or None, orientation=orientation)
     data, across = ("y", "x") if orientation == "vertical" else ("x", "y")
     # sizes fixed now: relative ones ("small") would resolve against rcParams when saved
     cax.tick_params(axis=data, labelsize=font_size - 1)

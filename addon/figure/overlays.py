@@ -75,7 +75,7 @@ def _luminance(color) -> float:
     return 0.2126 * r + 0.7152 * g + 0.0722 * b
 
 
-def draw_scalebar(ax, camera, units: str = "", fraction: float = 0.2, length=None,
+def draw_scalebar(ax, camera, units: str = "", fraction: float = 0.25, length=None,
                   color="white", location: str = "lower right", fontsize=7) -> dict:
     """A bar of a round world ``length`` (default: the 1-2-5 length nearest below
     ``fraction`` of the image width) in the render's pixels, labelled with its length and
@@ -159,7 +159,7 @@ def draw_axes(ax, camera, bounds, units: str = "", labels=("x", "y", "z"), color
             ax.plot([x, x + out[0] * tick], [y, y + out[1] * tick], color=color, linewidth=0.6)
             ax.text(x + out[0] * 2.2 * tick, y + out[1] * 2.2 * tick, f"{v:g}", color=color,
                     fontsize=fontsize, ha="center", va="center")
-        name = f"{labels[axis]} [{units}]" if units else labels[axis]
+        name = f"{labels[axis]} ({units})" if units else labels[axis]
         ax.text(mx + out[0] * 5.5 * tick, my + out[1] * 5.5 * tick, name, color=color,
                 fontsize=fontsize, ha="center", va="center")
         ticks[axis] = (values, px, py)
@@ -197,3 +197,79 @@ def draw_orientation(ax, camera, space: str = "RAS", color="white", fontsize=7,
                 fontsize=fontsize, ha="center", va="center")
         arms[letter] = (float(d[0]), float(d[1]))
     return arms
+
+
+def axis_aligned(camera):
+    """For an orthographic view along a world axis: ((axis, sign) across the image,
+    (axis, sign) up the image); else None. Such views get plain 2-D axes in world units."""
+    if camera.projection != "ORTHO":
+        return None
+    rot = camera.rotation()
+    out = []
+    for column in (0, 1):  # the camera's right and up, in world coordinates
+        v = rot[:, column]
+        axis = int(np.argmax(np.abs(v)))
+        if abs(abs(v[axis]) - 1) > 1e-9:
+            return None
+        out.append((axis, int(np.sign(v[axis]))))
+    return tuple(out)
+
+
+def draw_frame_axes(ax, camera, units: str = "", labels=("x", "y", "z"), nticks: int = 5,
+                    color=None, fontsize=6) -> dict:
+    """Plain axes around an axis-aligned orthographic render: round ticks in world units at
+    the pixels the camera projects them to, and axis labels with units (a reversed axis,
+    values falling to the right or downwards, is labelled with an arrow). Returns
+    {"x": (axis, values, pixels), "y": (axis, values, pixels)}."""
+    from matplotlib.ticker import MaxNLocator
+
+    aligned = axis_aligned(camera)
+    if aligned is None:
+        raise VolplotError("frame axes need an orthographic view along a world axis; use "
+                           "draw_axes (the projected box) for other views")
+    w, h = camera.resolution
+    centre = np.asarray(camera.target, float)
+    ppu = pixels_per_unit(camera)
+    cx, cy, _ = camera.project(centre)
+    out = {}
+    for key, (axis, sign), (c_px, size) in (("x", aligned[0], (float(cx), w)),
+                                            ("y", aligned[1], (float(cy), h))):
+        step = 1.0 if key == "x" else -1.0  # screen y grows downwards
+        ends = [centre[axis] + sign * step * (p - c_px) / ppu for p in (-0.5, size - 0.5)]
+        lo, hi = min(ends), max(ends)
+        values = [v for v in MaxNLocator(nticks, steps=[1, 2, 5, 10]).tick_values(lo, hi)
+                  if lo <= v <= hi]
+        pixels = [c_px + sign * step * (v - centre[axis]) * ppu for v in values]
+        name = f"{labels[axis]} ({units})" if units else labels[axis]
+        if sign < 0:  # values fall to the right (x) or upwards (y)
+            name = f"← {name}" if key == "x" else f"{name} ↓"
+        setter = ax.set_xticks if key == "x" else ax.set_yticks
+        setter(pixels, [f"{v:g}" for v in values])
+        (ax.set_xlabel if key == "x" else ax.set_ylabel)(
+            name, fontsize=fontsize, **({"color": color} if color else {}))
+        out[key] = (axis, values, pixels)
+    ax.set_axis_on()
+    ax.tick_params(labelsize=fontsize, length=2.5, width=0.5, pad=1.5,
+                   **({"colors": color} if color else {}))
+    for spine in ax.spines.values():
+        spine.set_linewidth(0.5)
+    return out
+
+
+def draw_side_letters(ax, camera, space: str = "RAS", color="white", fontsize=7) -> dict:
+    """Orientation letters at the left and right edges of an axis-aligned view (e.g. P and
+    A on a lateral view of RAS data). Returns {"left": letter, "right": letter}."""
+    if space not in SPACES:
+        raise VolplotError(f"orientation space {space!r}: use one of {sorted(SPACES)}")
+    aligned = axis_aligned(camera)
+    if aligned is None:
+        raise VolplotError("side letters need an orthographic view along a world axis")
+    axis, sign = aligned[0]
+    positive = SPACES[space][axis]
+    right = positive if sign > 0 else _OPPOSITE[positive]
+    w, h = camera.resolution
+    pad = 0.04 * w
+    for x, letter, ha in ((-0.5 + pad, _OPPOSITE[right], "left"),
+                          (w - 0.5 - pad, right, "right")):
+        ax.text(x, (h - 1) / 2, letter, color=color, fontsize=fontsize, ha=ha, va="center")
+    return {"left": _OPPOSITE[right], "right": right}

@@ -25,3 +25,7 @@ def test_installed_zip_runs_readme_and_examples_twice_in_blender_4_3(tmp_path):
                          tmp_path, timeout=1800)
     assert "/4.3/extensions/user_default/volplot/" in facts["volplot_file"]
     assert_no_harm(facts)
+    # README's `blender -b --python-expr … -- render …` line wrote the figure and its sidecar
+    cli = next(ln for ln in facts["stdout_tail"].splitlines() if ln.startswith("CLI exit"))
+    status, pdf, sidecar = cli.split()[2:5]
+    assert status == "0" and int(pdf) > 1000 and int(sidecar) > 100, cli

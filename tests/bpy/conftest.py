@@ -11,10 +11,24 @@ ROOT = Path(__file__).resolve().parents[2]
 
 @pytest.fixture
 def empty_scene():
-    """A new scene with no objects, made the window's scene; returns it."""
+    """A new scene with no objects, made the window's scene; returns it. What earlier tests
+    made is removed first (a test's own clean-up, not volplot's): object names, and with
+    them Cycles' per-object random seeds, are then the same whatever ran before."""
+    import bpy
+
     from volplot.scene import new_scene
 
-    return new_scene()
+    scene = new_scene()
+    for kind in ("objects", "volumes", "materials", "cameras", "lights", "meshes", "images"):
+        blocks = getattr(bpy.data, kind)
+        for block in list(blocks):
+            if kind != "images" or block.name != "Render Result":
+                blocks.remove(block)
+    for old in [s for s in bpy.data.scenes if s != scene]:
+        bpy.data.scenes.remove(old)
+    for world in [w for w in bpy.data.worlds if w != scene.world]:
+        bpy.data.worlds.remove(world)
+    return scene
 
 
 @pytest.fixture(scope="session")

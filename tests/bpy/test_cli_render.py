@@ -61,7 +61,7 @@ def test_svg_keeps_every_label_as_text(nifti):
     assert proc.returncode == 0, proc.stderr[-2000:]
     root = ET.parse(out).getroot()
     texts = " ".join("".join(t.itertext()) for t in root.iter() if t.tag.endswith("text"))
-    for expected in ("A blob", "intensity", "opacity", "mm (at centre)", "x [mm]", "R"):
+    for expected in ("A blob", "intensity", "opacity", "mm (at centre)", "x (mm)", "R"):
         assert expected in texts, (expected, texts)
     assert sum(e.tag.endswith("image") for e in root.iter()) == 2  # the render and the bar
 
@@ -123,3 +123,37 @@ def test_help_is_plain_text():
         proc = run(*args)
         assert proc.returncode == 0 and "``" not in proc.stdout and ":func:" not in proc.stdout
     assert ".vdb file" not in run("info", "--help").stdout
+
+
+def test_three_views_in_one_command_and_their_remake(nifti):
+    out = nifti.parent / "views.png"
+    proc = run("render", str(nifti), "--views", "+x,+z,+y", "--projection", "ORTHO",
+               "--colorbar", "--scalebar", "--axes", "--orientation", "RAS", "--size",
+               "72x64", "--samples", "2", "--width", "double", "--dpi", "150", "-o", str(out))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    recipe = read_sidecar(out)
+    assert len(recipe.figure["panels"]) == 3 and recipe.figure["scalebar"] == "first"
+    with Image.open(out) as im:
+        assert im.size[0] == int(183 / 25.4 * 150)  # double column at 150 dpi
+        first = np.asarray(im)
+    again = nifti.parent / "again.png"
+    assert run("render", "--from", str(out) + ".json", "-o", str(again)).returncode == 0
+    np.testing.assert_array_equal(np.asarray(Image.open(again)), first)
+
+
+def test_plot_figure_in_one_call_leaves_the_scene_alone(empty_scene, tmp_path):
+    import bpy
+
+    import volplot
+
+    p = volplot.plot("exp(-4*(x*x + 2*y*y + 3*z*z))", shape=(20, 20, 20),
+                     resolution=(48, 40), opacity_from="30%")
+    scenes, objects = set(bpy.data.scenes), set(bpy.data.objects)
+    result = p.figure(tmp_path / "f.svg", views=["+x", "+z", "+y"], samples=1,
+                      colorbar=True, scalebar=True, axes=True, label="density")
+    assert set(bpy.data.scenes) == scenes and set(bpy.data.objects) == objects
+    assert bpy.context.scene == empty_scene
+    root = ET.parse(result.output).getroot()
+    texts = ["".join(t.itertext()) for t in root.iter() if t.tag.endswith("text")]
+    assert {"a", "b", "c", "density", "← x"} <= set(texts) | {t[:3] for t in texts}
+    assert not read_sidecar(result.output).remakeable  # an expression sampled in memory

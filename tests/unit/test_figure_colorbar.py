@@ -156,7 +156,7 @@ def test_given_ticks_override_the_locator():
 
 
 @pytest.mark.parametrize(("label", "units", "text"), [
-    ("density", "g/cm³", "density [g/cm³]"), ("density", None, "density"), (None, "K", "[K]"),
+    ("density", "g/cm³", "density (g/cm³)"), ("density", None, "density"), (None, "K", "(K)"),
 ])
 def test_axis_label_with_units(label, units, text):
     fig, ax = _bar("horizontal")
@@ -259,7 +259,7 @@ def test_pdf_keeps_text_as_text_and_the_strip_as_an_image():
     assert b"/FontFile2" in data  # a TrueType font embedded: text stays text
     assert b"/Subtype /Image" in data
     texts = _pdf_texts(data)
-    assert "density [g/cm³]" in texts and "opacity" in texts
+    assert "density (g/cm³)" in texts and "opacity" in texts
     assert {f"{t:.1f}" for t in drawn["ticks"]} <= set(texts)
 
 
@@ -269,7 +269,7 @@ def test_svg_keeps_text_as_text_and_the_strip_as_an_image():
                           orientation="horizontal")
     root = ET.fromstring(_saved(fig, "svg", {"svg.fonttype": "none"}))
     texts = {"".join(el.itertext()).strip() for el in root.iter("{http://www.w3.org/2000/svg}text")}
-    assert "density [g/cm³]" in texts and "opacity" in texts
+    assert "density (g/cm³)" in texts and "opacity" in texts
     assert {f"{t:.1f}" for t in drawn["ticks"]} <= texts
     assert len(list(root.iter("{http://www.w3.org/2000/svg}image"))) == 1
     styles = [el.get("style", "") for el in root.iter("{http://www.w3.org/2000/svg}path")]

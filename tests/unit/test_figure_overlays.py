@@ -48,10 +48,10 @@ def test_scalebar_orthographic_is_exact():
     fig, ax = image_axes(ORTHO)
     bar = overlays.draw_scalebar(ax, ORTHO, "mm")
     expected_ppu = 200 / 4.0  # the width is fitted: 200 px across ortho_scale
-    assert bar["length"] == 0.5 and abs(bar["pixels"] - 0.5 * expected_ppu) < 1e-9
+    assert bar["length"] == 1.0 and abs(bar["pixels"] - 1.0 * expected_ppu) < 1e-9
     x = bar["line"].get_xdata()
-    assert abs(abs(x[1] - x[0]) - 0.5 * expected_ppu) <= 0.5
-    assert bar["text"].get_text() == "0.5 mm"
+    assert abs(abs(x[1] - x[0]) - 1.0 * expected_ppu) <= 0.5
+    assert bar["text"].get_text() == "1 mm"
 
 
 def test_scalebar_perspective_holds_at_the_target_depth():
@@ -162,7 +162,7 @@ def test_pdf_and_svg_keep_text_vector_and_the_render_raster(tmp_path):
     svg = save(fig, tmp_path / "fig.svg")
     root = ET.parse(svg).getroot()
     texts = ["".join(t.itertext()) for t in root.iter() if t.tag.endswith("text")]
-    assert "0.5 mm" in texts and any(t.startswith("x [mm]") for t in texts)
+    assert "1 mm" in texts and any(t.startswith("x (mm)") for t in texts)
     assert any(e.tag.endswith("image") for e in root.iter())
     pdf = save(fig, tmp_path / "fig.pdf", metadata={"Title": "volplot test"}).read_bytes()
     assert b"/Subtype /Image" in pdf and b"/FontFile2" in pdf  # embedded TrueType
@@ -177,7 +177,46 @@ def test_bad_figure_requests_are_clear(tmp_path):
         compose([])
     with pytest.raises(FigureError, match="transfer function"):
         compose([_panel()], colorbar="shared")
-    with pytest.raises(FigureError, match="bounds"):
-        compose([Panel(np.zeros((10, 10, 4)), ORTHO)], colorbar=None, axes=True)
+    with pytest.raises(FigureError, match="bounds"):  # a perspective view draws the box
+        compose([Panel(np.zeros((10, 10, 4)), PERSP)], colorbar=None, axes=True)
     with pytest.raises(FigureError, match="one of"):
         save(compose([_panel()], colorbar=None), tmp_path / "fig.jpg")
+
+
+def _view_from(position, up):
+    return Camera(position=position, target=(1.0, 2.0, 3.0), up=up, projection="ORTHO",
+                  ortho_scale=40.0, resolution=(160, 120))
+
+
+@pytest.mark.parametrize("name, position, up, across, upward", [
+    ("lateral", (11, 2, 3), (0, 0, 1), (1, 1), (2, 1)),   # from +x: y to the right, z up
+    ("top", (1, 2, 13), (0, 1, 0), (0, 1), (1, 1)),       # from +z: x right, y up
+    ("front", (1, 12, 3), (0, 0, 1), (0, -1), (2, 1)),    # from +y: x falls to the right
+])
+def test_frame_axes_ticks_are_where_the_camera_projects_them(name, position, up, across,
+                                                              upward):
+    cam = _view_from(position, up)
+    assert overlays.axis_aligned(cam) == (across, upward)
+    fig, ax = image_axes(cam)
+    drawn = overlays.draw_frame_axes(ax, cam, "mm")
+    for key, (axis, values, pixels) in drawn.items():
+        assert len(values) >= 3 and overlays.nice_length(values[1] - values[0]) == pytest.approx(
+            values[1] - values[0])
+        points = np.tile(np.asarray(cam.target, float), (len(values), 1))
+        points[:, axis] = values
+        px, py, _ = cam.project(points)
+        np.testing.assert_allclose(pixels, px if key == "x" else py, atol=1e-6)
+    assert ax.get_xlabel().startswith("← ") == (across[1] < 0)
+    assert not ax.get_ylabel().endswith("↓")
+
+
+def test_side_letters_of_the_three_standard_views():
+    letters = {name: overlays.draw_side_letters(image_axes(cam)[1], cam, "RAS")
+               for name, cam in (("lateral", _view_from((11, 2, 3), (0, 0, 1))),
+                                 ("top", _view_from((1, 2, 13), (0, 1, 0))),
+                                 ("front", _view_from((1, 12, 3), (0, 0, 1))))}
+    assert letters["lateral"] == {"left": "P", "right": "A"}
+    assert letters["top"] == {"left": "L", "right": "R"}
+    assert letters["front"] == {"left": "R", "right": "L"}
+    with pytest.raises(Exception, match="orthographic view along a world axis"):
+        overlays.draw_side_letters(image_axes(PERSP)[1], PERSP)
