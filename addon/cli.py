@@ -1,4 +1,4 @@
-"""The volplot command line: demo, render, check and info.
+"""The volplot command line: demo, render, check, convert and info.
 
 Errors volplot raises on purpose, and bad arguments, are printed as one line and exit with
 status 2; a check that fails its tolerance exits with 1.
@@ -184,6 +184,20 @@ def _background(text: str):
     return rgb
 
 
+def convert(args) -> None:
+    """Read any volume file volplot reads and write it as an OpenVDB grid (atomically)."""
+    from .vdb import write_vdb
+    from .volume import as_volume
+
+    if not args.out.lower().endswith(".vdb"):
+        raise VolplotError(f"{args.out}: convert writes OpenVDB files; name it OUT.vdb")
+    options = {"labels": True} if args.labels else {}
+    volume = as_volume(args.input, frame=args.frame, **options)
+    report = write_vdb(args.out, volume)
+    print(f"volplot convert: wrote {report.path} ({'×'.join(map(str, volume.shape))} voxels, "
+          f"{report.file_bytes / 2**20:.1f} MiB, {volume.units or 'no units'})")
+
+
 def info(args) -> None:
     """Print what a volume file holds without loading voxel data, one key per line."""
     from .readers import info as file_info
@@ -226,6 +240,12 @@ def parser() -> argparse.ArgumentParser:
                                     "reads) without reading its voxels")
     i.add_argument("path", help="a volume file, a DICOM or TIFF folder, or a glob pattern")
     i.set_defaults(run=info)
+    v = sub.add_parser("convert", help="write a volume file (any format volplot reads) as .vdb")
+    v.add_argument("input", help="a volume file, a DICOM or TIFF folder, or a glob pattern")
+    v.add_argument("out", help="the OpenVDB file to write (OUT.vdb)")
+    v.add_argument("--frame", type=int, help="frame of a time series")
+    v.add_argument("--labels", action="store_true", help="the file is a label map")
+    v.set_defaults(run=convert)
     _render_parser(sub)
     return top
 

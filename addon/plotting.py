@@ -25,6 +25,7 @@ from .scene import (
     PROP_KEY,
     add_key_light,
     add_to_scene,
+    grid_path,
     new_scene,
     read_camera,
     read_clips,
@@ -71,7 +72,7 @@ class Plot:
         from .vdb import read_vdb
 
         meta = json.loads(info)
-        volume = read_vdb(meta["file"], meta["grid"])
+        volume = read_vdb(grid_path(obj), meta["grid"])
         material = obj.data.materials[0]
         tf, ud, _ = read_material(material)
         planes, box = read_clips(material)
@@ -91,6 +92,14 @@ class Plot:
             changes.setdefault("volume_bounces", LIT_BOUNCES)
         return render(preset, scene=self.scene, resolution=resolution, samples=samples,
                       paths=paths, **changes)
+
+    def save(self, path) -> Path:
+        """Save the Blender file to ``path`` (.blend) so that it keeps working when its
+        folder moves or the cache is cleared: grids in ``<stem>_grids/`` beside it,
+        referred to relatively (volplot.blend_save). The open session is not redirected."""
+        from .blend_save import save
+
+        return save(path, self.scene)
 
     def figure(self, path, views=None, projection: str = "ORTHO", preset: str = "publication",
                samples=None, background=(0.0, 0.0, 0.0), check: bool = False, **layout):
@@ -251,7 +260,7 @@ def frame_object(obj, view: str = "figure", projection: str = "PERSP", scene=Non
         raise SceneError(f"{obj.name!r} is not a volplot volume; add one with volplot.plot")
     from .vdb import read_vdb
 
-    volume = read_vdb(json.loads(info)["file"])
+    volume = read_vdb(grid_path(obj))
     material = obj.data.materials[0] if len(obj.data.materials) else None
     tf = read_material(material)[0] if material else None
     planes, clip_box = read_clips(material) if material else ((), None)

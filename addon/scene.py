@@ -350,6 +350,12 @@ def _scene_role(scene, role: str):
     return next((o for o in scene.objects if o.get(ROLE_KEY) == role), None)
 
 
+def grid_path(obj) -> Path:
+    """The full grid file of a volplot volume object, as an absolute path (a saved .blend
+    records it relative to itself, see volplot.blend_save)."""
+    return Path(bpy.path.abspath(_plot_info(obj)["file"]))
+
+
 def _plot_info(obj) -> dict:
     """What add_to_scene recorded on a volume object ({} for other objects)."""
     raw = obj.get(PROP_KEY) if obj.type == "VOLUME" else None
@@ -388,8 +394,8 @@ def refresh_culling(obj, recull: bool = True) -> bool:
     if recull and hidden is not None:
         from .vdb import read_vdb
 
-        path = _culled_file(read_vdb(meta["file"], meta["grid"]), hidden,
-                            Path(meta["file"]).parent)
+        source = grid_path(obj)
+        path = _culled_file(read_vdb(source, meta["grid"]), hidden, source.parent)
     obj.data.filepath = str(path or meta["file"])
     meta["culled"] = culling.interval_to_json(hidden if path else None)
     obj[PROP_KEY] = json.dumps(meta)

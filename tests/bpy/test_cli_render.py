@@ -157,3 +157,17 @@ def test_plot_figure_in_one_call_leaves_the_scene_alone(empty_scene, tmp_path):
     texts = ["".join(t.itertext()) for t in root.iter() if t.tag.endswith("text")]
     assert {"a", "b", "c", "density", "← x"} <= set(texts) | {t[:3] for t in texts}
     assert not read_sidecar(result.output).remakeable  # an expression sampled in memory
+
+
+def test_convert_writes_the_grid_that_reads_back(nifti, tmp_path):
+    import volplot
+
+    out = tmp_path / "brain.vdb"
+    proc = run("convert", str(nifti), str(out))
+    assert proc.returncode == 0 and "wrote" in proc.stdout, proc.stderr[-2000:]
+    back, original = volplot.read_vdb(out), volplot.load(nifti)
+    np.testing.assert_array_equal(back.array(), original.array())
+    np.testing.assert_allclose(back.spacing, original.spacing)
+    np.testing.assert_allclose(back.origin, original.origin)
+    bad = run("convert", str(nifti), str(tmp_path / "brain.npy"))
+    assert bad.returncode == 2 and "OUT.vdb" in bad.stderr
