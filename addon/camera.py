@@ -340,8 +340,8 @@ def turntable(camera_or_bounds, n_frames: int, axis: str = "z", **frame_kwargs) 
 
     Given a Camera, each frame rotates its position and up vector by ``360°·k/n`` (counter-
     clockwise seen from +axis). Given bounds (2, 3), the start view comes from
-    :meth:`Camera.frame` (``frame_kwargs``), and one distance (or orthographic scale) that
-    fits the box in every frame is used for all of them.
+    :meth:`Camera.frame` (``frame_kwargs``, ``points`` included), and one distance (or
+    orthographic scale) that fits the box (or the points) in every frame is used for all.
 
     >>> cams = turntable(((-1, -1, -1), (1, 1, 1)), 8)
     >>> len(cams)
@@ -370,7 +370,9 @@ def turntable(camera_or_bounds, n_frames: int, axis: str = "z", **frame_kwargs) 
     margin = frame_kwargs.pop("margin", 0.05)
     resolution = frame_kwargs.pop("resolution", (512, 512))
     lens = frame_kwargs.pop("lens", 50.0)
-    return _fit(camera_or_bounds, dirs, ups, projection, margin, resolution, lens, frame_kwargs)
+    points = frame_kwargs.pop("points", None)
+    return _fit(camera_or_bounds, dirs, ups, projection, margin, resolution, lens, frame_kwargs,
+                points)
 
 
 def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:

@@ -90,19 +90,29 @@ def render(args) -> int:
 
 
 def _first_render(args):
-    from . import framing, render_job
-    from .render_settings import preset
-    from .volume import as_volume
+    from . import render_job
 
     if not args.input:
         raise VolplotError("give an INPUT file (or --from a sidecar)")
     if not args.out:
         raise VolplotError("give the output file with -o OUT.{png,tif,exr,pdf,svg}")
-    out = Path(args.out)
+    volume, recipe = _job(args, Path(args.out))
+    return render_job.run(recipe, args.out, volume=volume, check=args.check)
+
+
+def _job(args, out: Path, volume=None):
+    """The volume and recipe the arguments describe (``volume``: already read, such as a
+    time series' first frame; its provenance then names the input)."""
+    from . import framing, render_job
+    from .render_settings import preset
+    from .volume import as_volume
+
     options = {"labels": True} if args.labels else {}
     expression = not render_job._is_path(args.input)
     sampling = {"bounds": ((-1, 1),) * 3, "shape": (args.voxels,) * 3} if expression else {}
-    volume = as_volume(args.input, frame=args.frame, **sampling, **options)
+    source = args.input if volume is None else None
+    if volume is None:
+        volume = as_volume(args.input, frame=args.frame, **sampling, **options)
     tf = _transfer_function(args, volume)
     size = _size(args.size)
     views = args.views.split(",") if args.views else [args.view]
@@ -116,9 +126,58 @@ def _first_render(args):
               "label": args.label or "", "space": args.orientation,
               "background": _background(args.figure_background)}
     folder = out.parent if str(out.parent) else Path(".")
-    recipe = render_job.recipe_for(args.input, volume, tf, cameras, settings, figure, folder,
+    recipe = render_job.recipe_for(source, volume, tf, cameras, settings, figure, folder,
                                    {**sampling, **options})
-    return render_job.run(recipe, out, volume=volume, check=args.check)
+    return volume, recipe
+
+
+def animate(args) -> None:
+    """Frames of a turntable or a time series, each with its sidecar, then a GIF or MP4."""
+    import os
+
+    from . import animation
+    from .quiet import quiet
+    from .readers import load
+
+    terminal = os.dup(2)  # the progress counter's, past quiet()
+    out = Path(args.out)
+    if out.suffix.lower() not in (".png", ".tif", ".tiff"):
+        raise VolplotError(f"{out}: frames are written as .png or .tif")
+    for movie in (args.gif, args.mp4):
+        if movie and Path(movie).suffix.lower() not in (".gif", ".mp4"):
+            raise VolplotError(f"{movie}: write the animation as .gif or .mp4")
+    with quiet():
+        if args.series:
+            frames = load(args.input, **({"labels": True} if args.labels else {}))
+            if not isinstance(frames, list):
+                raise VolplotError(f"{args.input} holds one volume, not a time series; "
+                                   "use --turntable N, or a 4-D file or a glob")
+            if args.clim is None:
+                args.clim = animation.series_range(frames)
+            _, recipe = _job(args, out, volume=frames[0])
+            recipes, volumes = animation.series(recipe, frames, out.parent), frames
+        else:
+            volume, recipe = _job(args, out)
+            recipes = animation.turntable(recipe, volume, args.turntable, args.axis,
+                                          args.view)
+            volumes = volume
+        done = animation.render(recipes, out, volumes=volumes,
+                                progress=lambda k, n: _progress(terminal, k, n))
+    os.close(terminal)
+    print(f"volplot animate: {len(done['rendered'])} frames rendered, "
+          f"{len(done['skipped'])} already there: {done['frames'][0]} …")
+    for movie in (args.gif, args.mp4):
+        if movie:
+            written = animation.write_movie(done["frames"], movie, args.fps)
+            print(f"volplot animate: wrote {written}")
+
+
+def _progress(fd: int, k: int, n: int) -> None:
+    """A frame counter on an interactive terminal (nothing when piped or in CI)."""
+    import os
+
+    if os.isatty(fd):
+        os.write(fd, f"\rvolplot: frame {k}/{n}".encode() + (b"\n" if k == n else b""))
 
 
 def _remake(args):
@@ -263,6 +322,32 @@ def _render_parser(sub) -> None:
                    help="remake the output recorded in SIDECAR (OUT.json)")
     r.add_argument("--allow-changed-input", action="store_true",
                    help="with --from: remake even if the input's bytes changed")
+    _job_arguments(r)
+    r.add_argument("--check", action="store_true",
+                   help="also compare Cycles with the reference caster; exit 1 past --tolerance")
+    r.add_argument("--tolerance", type=float, default=1e-3, help="largest RMSE that passes")
+    r.set_defaults(run=render)
+    a = sub.add_parser("animate", help="a turntable or a time series as numbered frames "
+                       "(each with its sidecar) and a GIF or MP4",
+                       description="Render the frames OUT_0000.png, OUT_0001.png, ... of a "
+                       "turntable (--turntable N) or of a time series (--series: a 4-D file or "
+                       "a glob such as 'run/t*.npy', one colour range for all frames). Frames "
+                       "already written with a matching sidecar are not rendered again.")
+    a.add_argument("input", help="volume file, 4-D file or glob pattern")
+    a.add_argument("-o", "--out", required=True, help="frame name, e.g. frames/spin.png")
+    kind = a.add_mutually_exclusive_group(required=True)
+    kind.add_argument("--turntable", type=int, metavar="N", help="N frames around the data")
+    kind.add_argument("--series", action="store_true", help="one frame per time step")
+    a.add_argument("--axis", default="z", choices=["x", "y", "z"], help="turntable axis")
+    a.add_argument("--gif", help="also write this GIF of the frames")
+    a.add_argument("--mp4", help="also write this MP4 (needs imageio-ffmpeg)")
+    a.add_argument("--fps", type=float, default=12.0, help="frames per second (default 12)")
+    _job_arguments(a)
+    a.set_defaults(run=animate)
+
+
+def _job_arguments(r) -> None:
+    """Classification, view, render and figure options shared by render and animate."""
     tf = r.add_argument_group("classification")
     tf.add_argument("--cmap", default="viridis", help="colormap name (default viridis)")
     tf.add_argument("--tf", help="a transfer function JSON file (TransferFunction.to_json)")
@@ -300,10 +385,6 @@ def _render_parser(sub) -> None:
     fig.add_argument("--figure-background", default="white",
                      help="the figure's colour around the renders: white, black, transparent "
                      "or linear R,G,B")
-    r.add_argument("--check", action="store_true",
-                   help="also compare Cycles with the reference caster; exit 1 past --tolerance")
-    r.add_argument("--tolerance", type=float, default=1e-3, help="largest RMSE that passes")
-    r.set_defaults(run=render)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -1,0 +1,142 @@
+"""Animations: turntables and time series as numbered frames, each an output with its own
+sidecar, then a GIF or MP4 of them.
+
+A frame already on disk whose sidecar records the same job (``provenance.matches``) is not
+rendered again, so an interrupted run resumes where it stopped. A time series keeps one
+colour and opacity range across its frames (taken from all of them), so the colorbar means
+the same in every frame.
+
+>>> frame_paths("out/spin.png", 3)
+['out/spin_0000.png', 'out/spin_0001.png', 'out/spin_0002.png']
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from . import provenance
+from .errors import VolplotError
+
+
+class AnimationError(VolplotError, ValueError):
+    """An animation that cannot be made as asked."""
+
+
+def frame_paths(output, n: int) -> list[str]:
+    """``n`` numbered paths from ``output``: ``spin.png`` → ``spin_0000.png`` …"""
+    p = Path(output)
+    return [str(p.with_name(f"{p.stem}_{k:04d}{p.suffix}")) for k in range(n)]
+
+
+def turntable(recipe: provenance.Recipe, volume, n_frames: int, axis: str = "z",
+              view: str = "figure") -> list[provenance.Recipe]:
+    """One recipe per frame of a turntable about ``axis`` through the visible part's
+    centre, every frame at one distance that keeps the visible part inside the frame."""
+    from .camera import turntable as orbit
+    from .framing import visible_bounds
+
+    cam = recipe.to_camera()
+    figure = recipe.figure or {}
+    box, points = visible_bounds(volume, recipe.transfer(), _planes(figure.get("clip_planes")),
+                                 figure.get("clip_box"))
+    cameras = orbit(box, n_frames, axis=axis, view=view, projection=cam.projection,
+                    resolution=cam.resolution, lens=cam.lens, points=points)
+    return [dataclasses.replace(recipe, camera=dataclasses.asdict(c)) for c in cameras]
+
+
+def series_range(frames) -> tuple[float, float]:
+    """One value range for a whole time series: the lowest of the frames' 1st and the
+    highest of their 99th percentiles (each frame read once)."""
+    from .datastats import data_range
+
+    lows, highs = zip(*(data_range(f.array()) for f in frames))
+    return min(lows), max(highs)
+
+
+def series(recipe: provenance.Recipe, frames: list, folder) -> list[provenance.Recipe]:
+    """One recipe per frame of a time series (``frames``: the Volumes of a 4-D file or a
+    glob), each with its own input and the recipe's transfer function (build it over
+    :func:`series_range` so that every frame shares the colour range)."""
+    if len(frames) < 2:
+        raise AnimationError("a time series needs at least two frames")
+    out = []
+    for volume in frames:
+        source = volume.provenance.get("file")
+        described = (provenance.describe_input(source, folder, frame=volume.provenance.get(
+            "frame")) if source else provenance.describe_input(volume, folder))
+        out.append(dataclasses.replace(recipe, input=described))
+    return out
+
+
+def _planes(planes):
+    return tuple((tuple(a), tuple(b)) for a, b in planes or ())
+
+
+def render(recipes, output, volumes=None, folder=None, progress=None) -> dict:
+    """Render every frame not already on disk with a matching sidecar; returns
+    {"frames": paths, "rendered": indices, "skipped": indices}. ``volumes``: one Volume
+    per frame (or one for all), else each frame's input is read from its recipe."""
+    from .render_job import load_input, run
+
+    paths = frame_paths(output, len(recipes))
+    done = {"frames": paths, "rendered": [], "skipped": []}
+    for k, (recipe, path) in enumerate(zip(recipes, paths)):
+        if _already(path, recipe):
+            done["skipped"].append(k)
+        else:
+            volume = volumes[k] if isinstance(volumes, list) else volumes
+            if volume is None:
+                volume = load_input(recipe, folder or Path(path).parent)
+            run(recipe, path, volume=volume)
+            done["rendered"].append(k)
+        if progress is not None:
+            progress(k + 1, len(recipes))
+    return done
+
+
+def _already(path, recipe) -> bool:
+    if not Path(path).exists():
+        return False
+    try:
+        return provenance.matches(provenance.read_sidecar(path), recipe)
+    except VolplotError:
+        return False
+
+
+def write_movie(frames, output, fps: float = 12.0) -> Path:
+    """A GIF (Pillow) or MP4 (imageio-ffmpeg, H.264) of the PNG ``frames``, atomically."""
+    from .atomic import replacing
+
+    output = Path(output)
+    suffix = output.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise AnimationError(f"{output}: write the animation as .gif or .mp4")
+    from PIL import Image
+
+    images = [Image.open(f).convert("RGB") for f in frames]
+    with replacing(output) as tmp:
+        if suffix == ".gif":
+            images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                           duration=round(1000 / fps), loop=0, optimize=False)
+        else:
+            _mp4(tmp, images, fps)
+    return output
+
+
+def _mp4(path: Path, images, fps: float) -> None:
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        raise AnimationError("MP4 needs the imageio-ffmpeg package (pip install "
+                             "imageio-ffmpeg); write a .gif instead") from None
+    w, h = images[0].size
+    writer = imageio_ffmpeg.write_frames(str(path), (w - w % 2, h - h % 2), fps=fps,
+                                         codec="libx264", pix_fmt_out="yuv420p",
+                                         macro_block_size=1, output_params=["-f", "mp4"])
+    writer.send(None)
+    for im in images:
+        writer.send(np.ascontiguousarray(np.asarray(im)[: h - h % 2, : w - w % 2]))
+    writer.close()
