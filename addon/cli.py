@@ -16,17 +16,19 @@ PAPER_FUNCTION = "x**2 + y**2 + z**2 - x**4 - y**4 - z**4"
 
 
 def demo(args) -> None:
-    """Render the reference paper's implicit function with its transfer function: values
-    below 180/255 of the maximum transparent, colour and opacity rising above."""
+    """Render the reference paper's implicit function with its threshold: values below
+    180/255 of the maximum transparent, colour and opacity rising above in the default
+    look (volplot.look), so the lobes' cores show the colormap's top."""
+    from .look import default_transfer_function
     from .plotting import plot
-    from .transfer import TransferFunction
     from .volume import Volume
 
     volume = Volume.from_expression(PAPER_FUNCTION, ((-1, 1),) * 3, (args.voxels,) * 3)
     top = volume.value_range[1]
-    tf = TransferFunction.from_colormap(args.cmap, vmin=top * 180 / 255, vmax=top,
-                                        opacity=("linear", {"high": 0.8}), outside="transparent",
-                                        unit_distance=args.unit_distance)
+    tf = default_transfer_function(volume, args.cmap, vmin=top * 180 / 255, vmax=top,
+                                   outside="transparent")
+    if args.unit_distance:
+        tf = tf.replace(unit_distance=args.unit_distance)
     p = plot(volume, cmap=tf, view=args.view, projection="PERSP",
              resolution=(args.size, args.size), empty=True)
     out = Path(args.out)
@@ -277,8 +279,9 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--samples", type=int, default=16, help="Cycles samples per pixel")
     d.add_argument("--cmap", default="viridis")
     d.add_argument("--view", default="figure", help="+x, -x, +y, -y, +z, -z, iso or figure")
-    d.add_argument("--unit-distance", type=float, default=0.2,
-                   help="opacity unit distance in world units (the box is 2 wide)")
+    d.add_argument("--unit-distance", type=float,
+                   help="opacity unit distance in world units (the box is 2 wide; default: "
+                   "a quarter of the visible thickness)")
     d.add_argument("--background", type=float, nargs=3, default=(0.0, 0.0, 0.0),
                    metavar=("R", "G", "B"), help="linear RGB background")
     d.set_defaults(run=demo)

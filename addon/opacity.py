@@ -122,8 +122,22 @@ def gaussian(centers, widths, peaks=1.0, vmin=0.0, vmax=1.0):
     return _curve(p, v, vmin, vmax)
 
 
+def power(exponent=3.0, high=1.0, vmin=0.0, vmax=1.0):
+    """Opacity ``high · t^exponent``: nearly transparent low values, opaque at the top (the
+    default look of ``volplot.plot``, volplot.look).
+
+    >>> power()[1][[0, 64, -1]].round(4).tolist()
+    [0.0, 0.125, 1.0]
+    """
+    if not exponent > 0:
+        raise TransferFunctionError(f"power opacity needs exponent > 0, got {exponent!r}")
+    t = np.linspace(0.0, 1.0, _SAMPLES)
+    return _curve(t, high * t**exponent, vmin, vmax)
+
+
 PRESETS = {
     "linear": linear,
+    "power": power,
     "linear_r": linear_r,
     "inverse": linear_r,
     "flat": flat,

@@ -21,6 +21,7 @@ from .camera import Camera
 from .cycles import RenderResult, render
 from .errors import SceneError
 from .framing import frame as frame_view
+from .look import default_transfer_function
 from .scene import (
     PROP_KEY,
     add_key_light,
@@ -188,7 +189,7 @@ class Plot:
 
 
 def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "viridis",
-         opacity="linear", opacity_from=None, clim=None, unit_distance=None,
+         opacity=None, opacity_from=None, clim=None, unit_distance=None,
          view: str = "figure",
          projection: str = "PERSP", resolution=(512, 512), margin: float = 0.05,
          clip_planes=(), clip_box=None, name: str | None = None, scene=None,
@@ -199,19 +200,19 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
 
     ``cmap``, ``opacity``, ``opacity_from`` (transparent below this value or percentile,
     e.g. ``"60%"``) and ``clim`` (value range, default robust percentiles) build the
-    transfer function; ``bounds``/``shape`` sample expressions and callables. ``frame``
-    picks one frame of a time series (a 4-D file, a glob or a list of Volumes). ``view``
-    frames what the transfer function shows inside the clipping (``fit="visible"``) or
-    the whole grid (``fit="grid"``).
-    ``empty=True`` plots into a new, empty scene (the user's scenes are kept).
-    ``mode="lit"`` makes a shaded figure instead of the
-    integral plot: the volume scatters (albedo from the colormap, same σ) the light of a sun
-    shining along ``light`` and of the background. ``cull=False`` makes Cycles march the
-    full grid instead of skipping what the TF hides (the same image, slower; see
-    volplot.culling). The plot's camera, framed for ``resolution``, becomes the scene
-    camera; renders of the plot use that resolution, and the scene's own output settings do
-    not change. A failed call leaves the scene
-    (and the window's scene) as it was.
+    transfer function; without ``opacity`` it is the default look (volplot.look: opacity
+    t³, unit distance from the visible thickness, so the colormap's top shows).
+    ``bounds``/``shape`` sample expressions and callables. ``frame`` picks one frame of a
+    time series (a 4-D file, a glob or a list of Volumes). ``view`` frames what the
+    transfer function shows inside the clipping (``fit="visible"``) or the whole grid
+    (``fit="grid"``). ``empty=True`` plots into a new, empty scene (the user's scenes are
+    kept). ``mode="lit"`` makes a shaded figure instead of the integral plot: the volume
+    scatters (albedo from the colormap, same σ) the light of a sun shining along ``light``
+    and of the background. ``cull=False`` makes Cycles march the full grid instead of
+    skipping what the TF hides (the same image, slower; see volplot.culling). The plot's
+    camera, framed for ``resolution``, becomes the scene camera; renders of the plot use
+    that resolution, and the scene's own output settings do not change. A failed call
+    leaves the scene (and the window's scene) as it was.
     """
     volume = as_volume(source, bounds=bounds, shape=shape, frame=frame, **volume_options)
     tf = _transfer_function(volume, cmap, opacity, opacity_from, clim, unit_distance)
@@ -276,6 +277,9 @@ def _transfer_function(volume: Volume, cmap, opacity, opacity_from, clim,
     if isinstance(cmap, TransferFunction):
         return cmap
     vmin, vmax = clim if clim is not None else (None, None)
+    if opacity is None:  # the default look (volplot.look)
+        tf = default_transfer_function(volume, cmap, vmin, vmax, opacity_from)
+        return tf.replace(unit_distance=unit_distance) if unit_distance else tf
     return TransferFunction.from_colormap(cmap, vmin=vmin, vmax=vmax, opacity=opacity,
                                           opacity_from=opacity_from,
                                           data=volume.array(), unit_distance=unit_distance)
