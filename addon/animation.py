@@ -78,11 +78,20 @@ def _planes(planes):
 def render(recipes, output, volumes=None, folder=None, progress=None) -> dict:
     """Render every frame not already on disk with a matching sidecar; returns
     {"frames": paths, "rendered": indices, "skipped": indices}. ``volumes``: one Volume
-    per frame (or one for all), else each frame's input is read from its recipe."""
-    from .render_job import load_input, run
+    per frame (or one for all), else each frame's input is read from its recipe. A frame
+    bar shows on a terminal (volplot.progress)."""
+    from .progress import bar
 
     paths = frame_paths(output, len(recipes))
     done = {"frames": paths, "rendered": [], "skipped": []}
+    with bar(len(recipes), "frames", unit="frame") as frames:
+        _render_all(recipes, paths, volumes, folder, done, frames, progress)
+    return done
+
+
+def _render_all(recipes, paths, volumes, folder, done, frames, progress) -> None:
+    from .render_job import load_input, run
+
     for k, (recipe, path) in enumerate(zip(recipes, paths)):
         if _already(path, recipe):
             done["skipped"].append(k)
@@ -92,9 +101,9 @@ def render(recipes, output, volumes=None, folder=None, progress=None) -> dict:
                 volume = load_input(recipe, folder or Path(path).parent)
             run(recipe, path, volume=volume)
             done["rendered"].append(k)
+        frames.update(1)
         if progress is not None:
             progress(k + 1, len(recipes))
-    return done
 
 
 def _already(path, recipe) -> bool:

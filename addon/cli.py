@@ -135,13 +135,10 @@ def _job(args, out: Path, volume=None):
 
 def animate(args) -> None:
     """Frames of a turntable or a time series, each with its sidecar, then a GIF or MP4."""
-    import os
-
     from . import animation
     from .quiet import quiet
     from .readers import load
 
-    terminal = os.dup(2)  # the progress counter's, past quiet()
     out = Path(args.out)
     if out.suffix.lower() not in (".png", ".tif", ".tiff"):
         raise VolplotError(f"{out}: frames are written as .png or .tif")
@@ -163,23 +160,13 @@ def animate(args) -> None:
             recipes = animation.turntable(recipe, volume, args.turntable, args.axis,
                                           args.view)
             volumes = volume
-        done = animation.render(recipes, out, volumes=volumes,
-                                progress=lambda k, n: _progress(terminal, k, n))
-    os.close(terminal)
+        done = animation.render(recipes, out, volumes=volumes)
     print(f"volplot animate: {len(done['rendered'])} frames rendered, "
           f"{len(done['skipped'])} already there: {done['frames'][0]} …")
     for movie in (args.gif, args.mp4):
         if movie:
             written = animation.write_movie(done["frames"], movie, args.fps)
             print(f"volplot animate: wrote {written}")
-
-
-def _progress(fd: int, k: int, n: int) -> None:
-    """A frame counter on an interactive terminal (nothing when piped or in CI)."""
-    import os
-
-    if os.isatty(fd):
-        os.write(fd, f"\rvolplot: frame {k}/{n}".encode() + (b"\n" if k == n else b""))
 
 
 def _remake(args):
@@ -270,7 +257,8 @@ def info(args) -> None:
 def parser() -> argparse.ArgumentParser:
     """The argument parser (one sub-command per job)."""
     top = _Parser(prog="volplot", description=__doc__.splitlines()[0],
-                  epilog="--verbose anywhere shows Blender's own output")
+                  epilog="--verbose anywhere shows Blender's own output; --quiet hides the "
+                  "progress bars (shown on a terminal only)")
     sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
     d = sub.add_parser("demo", help="render the demo figure from built-in data")
     d.add_argument("--out", default="out/demo.png", help="PNG to write (default out/demo.png)")
@@ -399,11 +387,13 @@ class _Parser(argparse.ArgumentParser):
 
 def main(argv=None) -> int:
     """Entry point; returns the exit status."""
-    if "--verbose" in (argv if argv is not None else sys.argv[1:]):
-        import os
+    import os
 
-        os.environ["VOLPLOT_VERBOSE"] = "1"
-        argv = [a for a in (argv if argv is not None else sys.argv[1:]) if a != "--verbose"]
+    argv = list(argv if argv is not None else sys.argv[1:])
+    for flag, variable in (("--verbose", "VOLPLOT_VERBOSE"), ("--quiet", "VOLPLOT_QUIET")):
+        if flag in argv:
+            os.environ[variable] = "1"
+            argv = [a for a in argv if a != flag]
     args = parser().parse_args(argv)
     try:
         status = args.run(args)

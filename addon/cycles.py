@@ -21,6 +21,7 @@ import numpy as np
 from .atomic import replacing
 from .errors import RenderError, WriteError
 from .file_checks import check_image
+from .progress import render_samples
 from .quiet import quiet
 from .render_settings import RenderSettings
 from .scene import (
@@ -77,7 +78,7 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
             _set_output(scene, "OPEN_EXR", "32")
             scene.render.filepath = str(exr)
             start = time.perf_counter()
-            with quiet():  # Blender's "Fra:…" and "Saved: …" lines (VOLPLOT_VERBOSE=1)
+            with render_samples(settings.samples), quiet():  # Blender's "Fra:…" lines
                 bpy.ops.render.render(write_still=True, scene=scene.name)
             seconds = time.perf_counter() - start
             _check_render_file(exr, scene.render)

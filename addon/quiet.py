@@ -17,6 +17,13 @@ import sys
 import tempfile
 from contextlib import contextmanager
 
+_HELD: list[int] = []  # the real standard error of each quiet() block, innermost last
+
+
+def terminal_fd() -> int:
+    """The process's real standard error, also inside :func:`quiet` (for progress bars)."""
+    return _HELD[-1] if _HELD else 2
+
 
 def verbose() -> bool:
     """Whether Blender's output is shown (``VOLPLOT_VERBOSE`` set to anything but 0)."""
@@ -36,11 +43,13 @@ def quiet():
     with tempfile.TemporaryFile() as held:
         os.dup2(held.fileno(), 1)
         os.dup2(held.fileno(), 2)
+        _HELD.append(saved[1])
         failed = True
         try:
             yield
             failed = False
         finally:
+            _HELD.pop()
             os.dup2(saved[0], 1)
             os.dup2(saved[1], 2)
             for fd in saved:
