@@ -1,4 +1,4 @@
-"""The volplot command line: demo, render, check, convert and info.
+"""The volplot command line: demo, render, figure, animate, check, convert and info.
 
 Errors volplot raises on purpose, and bad arguments, are printed as one line and exit with
 status 2; a check that fails its tolerance exits with 1.
@@ -131,6 +131,79 @@ def _job(args, out: Path, volume=None):
     recipe = render_job.recipe_for(source, volume, tf, cameras, settings, figure, folder,
                                    {**sampling, **options})
     return volume, recipe
+
+
+#: Figure-wide keys of a `volplot figure` spec; every other key of a panel (or of
+#: "defaults") is a `volplot render` option, written as in JSON ("opacity_from": "30%").
+_SPEC_LAYOUT = ("width", "columns", "colorbar", "scalebar", "axes", "title", "dpi",
+                "figure_background", "orientation")
+
+
+def figure(args) -> int:
+    """A multi-panel figure from a JSON spec: panels of other views, transfer functions or
+    volumes, each a `volplot render` job; one sidecar remakes the whole figure."""
+    import dataclasses
+    import json
+
+    from . import render_job
+    from .quiet import quiet
+
+    spec_path = Path(args.spec)
+    try:
+        spec = json.loads(spec_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise VolplotError(f"{spec_path}: cannot read the figure spec ({exc})") from None
+    panels = spec.get("panels") if isinstance(spec, dict) else None
+    if not panels or not isinstance(panels, list):
+        raise VolplotError(f"{spec_path}: a figure spec needs \"panels\": [{{\"input\": …}}, …]")
+    unknown = set(spec) - {"panels", "defaults", "output", *_SPEC_LAYOUT}
+    if unknown:
+        raise VolplotError(f"{spec_path}: unknown keys {sorted(unknown)}; use panels, "
+                           f"defaults, output, {', '.join(_SPEC_LAYOUT)}")
+    out = Path(args.out or spec.get("output") or "")
+    if not out.name:
+        raise VolplotError(f"{spec_path}: give the output with -o or \"output\"")
+    layout = {k: spec[k] for k in _SPEC_LAYOUT if k in spec}
+    figure_wide = {k: v for k, v in layout.items() if k != "columns"}
+    jobs = []
+    with quiet():
+        for k, panel in enumerate(panels):
+            own = {key: value for key, value in panel.items() if key != "title"}
+            job = _spec_arguments(spec_path, {**spec.get("defaults", {}), **own,
+                                              **figure_wide}, k)
+            volume, recipe = _job(job, out)
+            jobs.append((volume, dataclasses.replace(
+                recipe, figure={**recipe.figure, "titles": [panel.get("title", "")]})))
+        (volume, first), rest = jobs[0], jobs[1:]
+        figure_ = {**first.figure, "columns": layout.get("columns"),
+                   "panel_recipes": [r.to_dict() for _, r in rest]}
+        recipe = dataclasses.replace(first, figure=figure_)
+        result = render_job.run(recipe, out, volume=volume, volumes=[v for v, _ in rest])
+    print(f"volplot figure: wrote {result.output} ({len(panels)} panels) and "
+          f"{result.sidecar.name}")
+    return 0
+
+
+def _spec_arguments(spec_path: Path, options: dict, k: int):
+    """The `volplot render` arguments of panel ``k`` of a spec (paths relative to it)."""
+    if "input" not in options:
+        raise VolplotError(f"{spec_path}: panel {k} has no \"input\"")
+    args = parser().parse_args(["render", "placeholder"])
+    for key, value in options.items():
+        name = key.replace("-", "_")
+        if name in ("input", "tf") and _names_file(value):
+            value = str(spec_path.parent / value) if not Path(value).is_absolute() else value
+        if not hasattr(args, name) or name in ("out", "from_", "check"):
+            raise VolplotError(f"{spec_path}: panel {k}: unknown option {key!r}")
+        setattr(args, name, value)
+    return args
+
+
+def _names_file(value) -> bool:
+    """Whether a spec value names a file (not an expression)."""
+    from .render_job import _is_path
+
+    return isinstance(value, str) and _is_path(value)
 
 
 def animate(args) -> None:
@@ -297,6 +370,17 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--labels", action="store_true", help="the file is a label map")
     v.set_defaults(run=convert)
     _render_parser(sub)
+    f = sub.add_parser("figure", help="a multi-panel figure from a JSON spec (views, transfer "
+                       "functions or volumes side by side)",
+                       description="SPEC is JSON: {\"panels\": [{\"input\": \"a.nii.gz\", "
+                       "\"view\": \"+x\", \"cmap\": \"magma\", \"title\": \"lateral\"}, …], "
+                       "\"defaults\": {render options for every panel}, \"width\": \"double\", "
+                       "\"colorbar\": true, \"scalebar\": true, \"axes\": true}. Panel keys are "
+                       "the options of volplot render (opacity_from, size, samples, …); paths "
+                       "are relative to SPEC.")
+    f.add_argument("spec", help="the figure spec (JSON)")
+    f.add_argument("-o", "--out", help="output (default: the spec's \"output\")")
+    f.set_defaults(run=figure)
     return top
 
 

@@ -22,7 +22,8 @@ from .errors import VolplotError
 FIGURE_DEFAULTS = {"colorbar": False, "scalebar": False, "axes": False, "title": "",
                    "width": "single", "dpi": 300, "label": "", "space": None,
                    "background": [1.0, 1.0, 1.0], "panels": None, "titles": None,
-                   "clip_planes": (), "clip_box": None}
+                   "clip_planes": (), "clip_box": None, "panel_recipes": None,
+                   "columns": None}
 BARE = (".png", ".tif", ".tiff", ".exr")
 FIGURES = (".png", ".tif", ".tiff", ".pdf", ".svg")
 
@@ -57,46 +58,79 @@ def is_figure(output: Path, figure: dict) -> bool:
 
 
 def run(recipe: provenance.Recipe, output, volume=None, check: bool = False,
-        sidecar_folder=None) -> JobResult:
+        sidecar_folder=None, volumes=None) -> JobResult:
     """Make ``output`` from ``recipe`` (``volume``: the input already read, else it is read
     from the recipe's input, found from ``sidecar_folder``, default the output's folder).
 
-    ``recipe.figure["panels"]`` (a list of camera dicts) makes one panel per camera, all
-    rendered from the same scene; otherwise the one panel is ``recipe.camera``.
+    Panels: ``recipe.figure["panels"]`` (camera dicts) gives one panel per camera of the
+    same plot; ``recipe.figure["panel_recipes"]`` (recipe dicts) adds panels of other
+    inputs or transfer functions, each plotted in its own scratch scene (``volumes``: their
+    volumes already read, in order).
     """
-    from .camera import Camera
-    from .plotting import plot, scratch
-    from .scene import set_camera
-
     output = Path(output)
+    folder = sidecar_folder or output.parent
     figure = {**FIGURE_DEFAULTS, **(recipe.figure or {})}
-    cameras = [Camera(**_camera_args(c)) for c in figure.get("panels") or []] \
-        or [recipe.to_camera()]
-    as_figure = is_figure(output, figure) or len(cameras) > 1
-    if output.suffix.lower() == ".exr" and as_figure:
-        raise JobError(f"{output}: an EXR holds one bare render; write the figure as .pdf, "
-                       ".svg, .png or .tif")
-    if volume is None:
-        volume = load_input(recipe, sidecar_folder or output.parent)
-    tf, settings = recipe.transfer(), recipe.settings()
-    images, seconds = [], 0.0
-    with scratch():  # a scene of the job's own, removed afterwards
-        p = plot(volume, cmap=tf, resolution=cameras[0].resolution, empty=True,
-                 unit_distance=tf.unit_distance, clip_planes=_planes(figure["clip_planes"]),
-                 clip_box=figure["clip_box"])
-        for camera in cameras:
-            set_camera(camera, p.scene)
-            p.camera = camera
-            result = p.render(settings, path=None if as_figure else output)
-            images.append(result.rgba)
-            seconds += result.seconds
-        comparison = p.check() if check else None
-    if as_figure:
-        _write_figure(output, p, list(zip(images, cameras)), figure, recipe)
+    extra = [provenance.Recipe.from_dict(d, str(output)) for d in
+             figure.get("panel_recipes") or []]
+    sources = [(recipe, volume)] + list(zip(extra, volumes or [None] * len(extra)))
+    panels, seconds, comparison = [], 0.0, None
+    for k, (r, vol) in enumerate(sources):
+        vol = vol if vol is not None else load_input(r, folder)
+        part, time, checked = _render_panels(r, vol, output, figure, bare=not _as_figure(
+            output, figure, recipe, extra), check=check and k == 0)
+        panels += part
+        seconds += time
+        comparison = comparison or checked
+    if _as_figure(output, figure, recipe, extra):
+        _write_figure(output, panels, figure, recipe)
     elif output.suffix.lower() == ".png":
         provenance.embed_png(output, recipe)
     sidecar = provenance.write_sidecar(output, recipe)
     return JobResult(output, sidecar, recipe, seconds, comparison)
+
+
+def _as_figure(output: Path, figure: dict, recipe, extra) -> bool:
+    many = len(figure.get("panels") or []) > 1 or bool(extra)
+    if output.suffix.lower() == ".exr" and many:
+        raise JobError(f"{output}: an EXR holds one bare render; write the figure as .pdf, "
+                       ".svg, .png or .tif")
+    return is_figure(output, figure) or many
+
+
+def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check: bool):
+    """Render one recipe's panels (its camera, or the cameras of ``figure["panels"]`` for
+    the first recipe) in a scratch scene; returns ([Panel], seconds, comparison)."""
+    from .camera import Camera
+    from .figure.layout import Panel
+    from .framing import visible_bounds
+    from .plotting import plot, scratch
+    from .scene import set_camera
+
+    own = {**FIGURE_DEFAULTS, **(recipe.figure or {})}
+    cameras = [Camera(**_camera_args(c)) for c in own.get("panels") or []] \
+        or [recipe.to_camera()]
+    tf, settings = recipe.transfer(), recipe.settings()
+    planes, clip_box = _planes(own["clip_planes"]), own["clip_box"]
+    box = visible_bounds(volume, tf, planes, clip_box)[0]
+    bounds = (tuple(np.maximum(box[0], volume.bounds[0])),  # what the views frame
+              tuple(np.minimum(box[1], volume.bounds[1])))
+    titles = list(own.get("titles") or [])
+    panels, seconds, comparison = [], 0.0, None
+    with scratch():  # a scene of the job's own, removed afterwards
+        p = plot(volume, cmap=tf, resolution=cameras[0].resolution, empty=True,
+                 unit_distance=tf.unit_distance, clip_planes=planes, clip_box=clip_box)
+        for k, camera in enumerate(cameras):
+            set_camera(camera, p.scene)
+            p.camera = camera
+            result = p.render(settings, path=output if bare else None)
+            seconds += result.seconds
+            panels.append(Panel(result.rgba, camera, tf, bounds=bounds, units=volume.units,
+                                label=own["label"] or volume.name, space=own["space"],
+                                value_units=str(volume.provenance.get("value_units") or ""),
+                                title=titles[k] if k < len(titles) else ""))
+        if check:
+            comparison = p.check()
+    return panels, seconds, comparison
 
 
 def _camera_args(d: dict) -> dict:
@@ -154,24 +188,15 @@ def load_input(recipe: provenance.Recipe, folder, allow_changed: bool = False):
     return as_volume(frames, frame=inp.get("frame")) if isinstance(frames, list) else frames
 
 
-def _write_figure(output: Path, p, renders, figure: dict, recipe) -> None:
-    from .figure.layout import Panel, compose, save
-    from .framing import visible_bounds
+def _write_figure(output: Path, panels, figure: dict, recipe) -> None:
+    from .figure.layout import compose, save
 
-    volume = p.volume
-    box = visible_bounds(volume, p.tf, _planes(figure["clip_planes"]), figure["clip_box"])[0]
-    bounds = (tuple(np.maximum(box[0], volume.bounds[0])),  # what the views frame
-              tuple(np.minimum(box[1], volume.bounds[1])))
-    titles = list(figure.get("titles") or [])
-    panels = [Panel(rgba, camera, p.tf, bounds=bounds, units=volume.units,
-                    label=figure["label"] or volume.name, space=figure["space"],
-                    value_units=str(volume.provenance.get("value_units") or ""),
-                    title=titles[k] if k < len(titles) else "")
-              for k, (rgba, camera) in enumerate(renders)]
     background = figure["background"]
-    fig = compose(panels, width=figure["width"], scalebar=figure["scalebar"],
-                  axes=figure["axes"], title=figure["title"] or None,
-                  colorbar="shared" if figure["colorbar"] else None,
+    shared = all(p.tf == panels[0].tf for p in panels)
+    colorbar = None if not figure["colorbar"] else ("shared" if shared else "each")
+    fig = compose(panels, columns=figure.get("columns"), width=figure["width"],
+                  scalebar=figure["scalebar"], axes=figure["axes"],
+                  title=figure["title"] or None, colorbar=colorbar,
                   background=None if background == "transparent" else background)
     suffix = output.suffix.lower()
     metadata = provenance.pdf_metadata(recipe, format=suffix.lstrip(".")) \

@@ -127,7 +127,7 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
     pt = 1 / 72
     margin, gap = 3 * pt, 4 * pt
     bar_col = 0.78 if colorbar == "shared" else 0.0
-    under = 0.42 if colorbar == "each" else 0.0
+    under = 0.55 if colorbar == "each" else 0.0  # a bar, its ticks and its label
     head = font_size * 1.5 * pt if any(p.title for p in panels) or letters else 0.0
     top = font_size * 1.8 * pt if title else 0.0
     framed = axes and any(overlays.axis_aligned(p.camera) for p in panels)
@@ -161,7 +161,8 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
                      fontsize=font_size + 2, fontweight="bold", color=ink, ha="left",
                      va="top")
         if colorbar == "each":
-            cax = fig.add_axes(((left + 0.1 * pw) / fw, (bottom - under + 0.24) / fh,
+            cax = fig.add_axes(((left + 0.1 * pw) / fw,
+                                (bottom - pad_bottom - 0.19) / fh,
                                 0.8 * pw / fw, 0.07 / fh))
             _colorbar(cax, p, "horizontal", font_size, ink)
     if colorbar == "shared":

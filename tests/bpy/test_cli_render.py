@@ -171,3 +171,45 @@ def test_convert_writes_the_grid_that_reads_back(nifti, tmp_path):
     np.testing.assert_allclose(back.origin, original.origin)
     bad = run("convert", str(nifti), str(tmp_path / "brain.npy"))
     assert bad.returncode == 2 and "OUT.vdb" in bad.stderr
+
+
+def test_a_figure_spec_of_two_transfer_functions_and_two_volumes(nifti, tmp_path):
+    other = nifti.parent / "other.npy"
+    x, y, z = np.meshgrid(*[np.linspace(-1, 1, 20)] * 3, indexing="ij")
+    np.save(other, (np.cos(3 * x) * np.cos(3 * y) * np.cos(3 * z)).astype(np.float32))
+    spec = nifti.parent / "fig.json"
+    spec.write_text(json.dumps({
+        "width": "double", "colorbar": True, "title": "Side by side", "dpi": 100,
+        "defaults": {"size": "64x56", "samples": 1, "opacity_from": "30%"},
+        "panels": [{"input": "brain.nii.gz", "cmap": "magma", "title": "magma"},
+                   {"input": "brain.nii.gz", "cmap": "viridis", "title": "viridis"},
+                   {"input": "other.npy", "view": "+z", "title": "another volume"}]}))
+    proc = run("figure", str(spec), "-o", str(tmp_path / "side.svg"))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    root = ET.parse(tmp_path / "side.svg").getroot()
+    texts = ["".join(t.itertext()) for t in root.iter() if t.tag.endswith("text")]
+    for expected in ("Side by side", "magma", "viridis", "another volume", "a", "b", "c"):
+        assert expected in texts, (expected, texts)
+    assert sum(e.tag.endswith("image") for e in root.iter()) == 6  # 3 renders, 3 colorbars
+    recipe = read_sidecar(tmp_path / "side.svg")
+    assert len(recipe.figure["panel_recipes"]) == 2
+    assert recipe.figure["panel_recipes"][1]["input"]["sha256"] == file_sha256(other)
+    png = tmp_path / "side.png"
+    assert run("render", "--from", str(tmp_path / "side.svg.json"), "-o", str(png)
+               ).returncode == 0  # the whole figure remade from its one sidecar
+    with Image.open(png) as im:
+        assert im.size[0] == int(183 / 25.4 * 100)
+
+
+@pytest.mark.parametrize("spec, message", [
+    ({"panels": []}, "needs \"panels\""),
+    ({"panels": [{"view": "+x"}], "output": "x.png"}, "panel 0 has no \"input\""),
+    ({"panels": [{"input": "brain.nii.gz", "colour": "red"}], "output": "x.png"},
+     "unknown option 'colour'"),
+    ({"panels": [{"input": "brain.nii.gz"}], "layout": 1}, "unknown keys ['layout']"),
+])
+def test_bad_figure_specs_say_what_is_wrong(nifti, spec, message):
+    path = nifti.parent / "bad.json"
+    path.write_text(json.dumps(spec))
+    proc = run("figure", str(path), cwd=nifti.parent)
+    assert proc.returncode == 2 and message in proc.stderr, proc.stderr
