@@ -31,6 +31,8 @@ class RenderSettings:
     threads: int | None = None  # None: all cores
     device: str | None = None  # CPU | GPU; None: the scene's (the user's choice)
     sampling_pattern: str = "TABULATED_SOBOL"
+    # Cycles' adaptive sampling (noise threshold; None: off, every pixel gets ``samples``)
+    adaptive_threshold: float | None = None
     seed: int = 0
     background: tuple[float, float, float] | str = (0.0, 0.0, 0.0)  # or "transparent"
     file_format: str = "OPEN_EXR"  # OPEN_EXR | PNG | TIFF
@@ -57,8 +59,12 @@ PRESETS = {
     "preview": RenderSettings("preview", samples=4, pixel_filter="GAUSSIAN", filter_width=1.5,
                               step_rate=2.0, max_side=256, file_format="PNG",
                               color_depth="8"),
+    # Measured (bench/bench_publication.py, docs/benchmarks.md): the pixel filter's sampling
+    # noise, not the step, limits a figure's error; step rate 2 is 1.7× faster at the same
+    # 8-bit error as 1.
     "publication": RenderSettings("publication", samples=64, pixel_filter="BLACKMAN_HARRIS",
-                                  filter_width=1.5, file_format="PNG", color_depth="16"),
+                                  filter_width=1.5, step_rate=2.0, file_format="PNG",
+                                  color_depth="16"),
     "unbiased": RenderSettings("unbiased", samples=1024, pixel_filter="GAUSSIAN",
                                filter_width=PIXEL_CENTRE_WIDTH, biased=False),
 }

@@ -593,7 +593,10 @@ def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings
         c.device = settings.device
     c.samples = settings.samples
     c.seed = settings.seed
-    c.use_adaptive_sampling = False
+    c.use_adaptive_sampling = settings.adaptive_threshold is not None
+    if settings.adaptive_threshold is not None:  # figures: samples go where the noise is
+        c.adaptive_threshold = settings.adaptive_threshold
+        c.adaptive_min_samples = 0
     c.use_denoising = False
     c.sample_clamp_direct = 0.0
     c.sample_clamp_indirect = 0.0

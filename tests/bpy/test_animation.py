@@ -1,19 +1,13 @@
 """`volplot animate`: turntables and time series as numbered frames with sidecars, resumed
 without re-rendering, and GIF/MP4 movies (issue: publication figures, animations)."""
 
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_runner import run
 from PIL import Image
 
 from volplot.provenance import read_sidecar
-
-
-def run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "volplot", *args], capture_output=True,
-                          text=True, timeout=300, cwd=cwd)
 
 
 @pytest.fixture

@@ -1,20 +1,13 @@
 """The command line: demo, check (expression and saved .blend) and error exits."""
 
-import subprocess
-import sys
-
 import bpy
 import numpy as np
 import pytest
+from cli_runner import run
 from PIL import Image
 
 import volplot
 from volplot.plotting import Plot
-
-
-def run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "volplot", *args], capture_output=True,
-                          text=True, timeout=300, cwd=cwd)
 
 
 def test_demo_writes_the_figure(tmp_path):

@@ -4,20 +4,14 @@ the sidecar, quiet output and one-line errors (issue: publication figures)."""
 import json
 import re
 import shutil
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from cli_runner import run
 from PIL import Image
 
 from volplot.provenance import file_sha256, read_sidecar
-
-
-def run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "volplot", *args], capture_output=True,
-                          text=True, timeout=300, cwd=cwd)
 
 
 @pytest.fixture

@@ -154,6 +154,14 @@ def test_presets_set_what_they_say(empty_scene, name):
     assert (name == "unbiased") == (not p.biased)
 
 
+def test_adaptive_sampling_only_when_asked(empty_scene):
+    c = bpy.context.scene.cycles
+    apply_settings(PRESETS["publication"].with_(adaptive_threshold=0.005))
+    assert c.use_adaptive_sampling and c.adaptive_threshold == pytest.approx(0.005)
+    apply_settings("publication")
+    assert not c.use_adaptive_sampling
+
+
 def test_threads_setting(empty_scene):
     apply_settings(PRESETS["check"].with_(threads=1))
     assert bpy.context.scene.render.threads_mode == "FIXED"
