@@ -21,9 +21,10 @@ import numpy as np
 from .atomic import replacing
 from .errors import RenderError, WriteError
 from .file_checks import check_image
+from .pixel_filter import downsample
 from .progress import render_samples
 from .quiet import quiet
-from .render_settings import RenderSettings
+from .render_settings import PIXEL_CENTRE_WIDTH, RenderSettings
 from .scene import (
     PROP_KEY,
     apply_settings,
@@ -74,6 +75,7 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
         with borrowed(scene):
             apply_settings(settings, scene)
             use_background(scene, settings.background)
+            k = _supersample(scene, settings)
             exr = tmpdir / "render.exr"
             _set_output(scene, "OPEN_EXR", "32")
             scene.render.filepath = str(exr)
@@ -83,7 +85,9 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
             seconds = time.perf_counter() - start
             _check_render_file(exr, scene.render)
             rgba = read_exr(exr)
-            files = [_save(scene, settings, p, rgba.shape) for p in paths]
+            if k > 1:
+                rgba = downsample(rgba, k, settings.pixel_filter, settings.filter_width)
+            files = [_save(scene, settings, p, rgba, from_array=k > 1) for p in paths]
     finally:
         shutil.rmtree(tmpdir, ignore_errors=True)
     return RenderResult(rgba=rgba, seconds=seconds, settings=settings, files=files)
@@ -119,19 +123,49 @@ def _set_output(scene, file_format: str, depth: str) -> None:
         im.exr_codec = "ZIP"
 
 
-def _save(scene, settings: RenderSettings, path: Path, shape) -> Path:
-    """Write the last render to ``path`` (format from the suffix) via a temporary file that
-    must hold a whole image of the render's size before it replaces ``path``."""
+def _supersample(scene, settings: RenderSettings) -> int:
+    """For ``settings.supersample`` k > 1: render pixel centres at k× the resolution with
+    ``settings.samples`` samples each (the pixel filter is then applied in numpy,
+    volplot.pixel_filter.downsample); returns k."""
+    k = int(settings.supersample or 1)
+    if k < 1 or k > 8:
+        raise RenderError(f"supersample={settings.supersample!r}: use 1 (off) to 8")
+    if k > 1:
+        r, c = scene.render, scene.cycles
+        r.resolution_x, r.resolution_y = r.resolution_x * k, r.resolution_y * k
+        c.pixel_filter_type, c.filter_width = "GAUSSIAN", PIXEL_CENTRE_WIDTH
+        c.samples = settings.samples  # per sub-pixel
+    return k
+
+
+def _save(scene, settings: RenderSettings, path: Path, rgba, from_array: bool) -> Path:
+    """Write the render to ``path`` (format from the suffix) via a temporary file that must
+    hold a whole image of the render's size before it replaces ``path``: Blender's Render
+    Result, or (``from_array``) the float image ``rgba`` through the same colour management."""
     fmt = _format(path)
     depth = "32" if fmt == "OPEN_EXR" else ("16" if settings.color_depth == "16" else "8")
     _set_output(scene, fmt, depth)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with replacing(path, check=lambda tmp: check_image(tmp, shape[1], shape[0])) as tmp:
-        try:
-            bpy.data.images["Render Result"].save_render(str(tmp), scene=scene)
-        except RuntimeError as exc:  # Blender's own report of a failed save
-            raise WriteError(f"could not write {path}: {exc}") from None
+    h, w = rgba.shape[:2]
+    image = _image_of(rgba) if from_array else bpy.data.images["Render Result"]
+    try:
+        with replacing(path, check=lambda tmp: check_image(tmp, w, h)) as tmp:
+            try:
+                image.save_render(str(tmp), scene=scene)
+            except RuntimeError as exc:  # Blender's own report of a failed save
+                raise WriteError(f"could not write {path}: {exc}") from None
+    finally:
+        if from_array:
+            bpy.data.images.remove(image)
     return path
+
+
+def _image_of(rgba):
+    """A float image data-block holding ``rgba`` (row 0 at the top), scene-linear."""
+    h, w = rgba.shape[:2]
+    image = bpy.data.images.new("volplot supersampled", w, h, alpha=True, float_buffer=True)
+    image.pixels.foreach_set(np.ascontiguousarray(rgba[::-1], np.float32).ravel())
+    return image
 
 
 def _format(path: Path) -> str:

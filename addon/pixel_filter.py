@@ -44,3 +44,32 @@ def filter_offsets(kind: str, width: float, n: int = 7) -> list[tuple[float, flo
     w2 = np.outer(w, w)
     w2 /= w2.sum()
     return [(float(x[i]), float(x[j]), float(w2[j, i])) for j in range(n) for i in range(n)]
+
+
+def downsample(image: np.ndarray, k: int, kind: str, width: float) -> np.ndarray:
+    """A (k·H, k·W, C) render of pixel centres filtered down to (H, W, C) with a Cycles
+    pixel filter (as :func:`filter_offsets` models it): a deterministic anti-aliasing with
+    k² samples per pixel and no sampling noise. At the image's edges the filter's weights
+    are renormalised over the sub-pixels inside the frame.
+
+    >>> img = np.zeros((4, 4, 1)); img[:, 2:] = 1.0
+    >>> out = downsample(img, 2, "BLACKMAN_HARRIS", 1.5)
+    >>> out.shape, bool(0 < out[0, 0, 0] < out[0, 1, 0] < 1)
+    ((2, 2, 1), True)
+    """
+    if kind == "BOX":
+        width = 1.0
+    elif kind == "BLACKMAN_HARRIS":
+        width = 2.0 * width
+    h, w = image.shape[0] // k, image.shape[1] // k
+
+    def weights(n: int) -> np.ndarray:
+        centres = (np.arange(n * k) + 0.5) / k - 0.5  # sub-pixel centres, output pixels
+        x = centres[None, :] - np.arange(n)[:, None]
+        m = np.where(np.abs(x) <= width / 2, _profile(kind, x, width), 0.0)
+        return m / m.sum(axis=1, keepdims=True)
+
+    wy, wx = weights(h), weights(w)
+    sub = image[: h * k, : w * k].astype(np.float64)
+    rows = (wy @ sub.reshape(h * k, -1)).reshape(h, w * k, -1)  # filter down the columns
+    return np.einsum("ikc,lk->ilc", rows, wx, optimize=True).astype(np.float32)

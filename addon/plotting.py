@@ -22,6 +22,7 @@ from .cycles import RenderResult, render
 from .errors import SceneError
 from .framing import frame as frame_view
 from .look import default_transfer_function
+from .render_settings import preset as preset_settings
 from .scene import (
     PROP_KEY,
     add_key_light,
@@ -40,8 +41,9 @@ from .volume import Volume, as_volume
 
 #: Reference caster step, in voxels, for checks: its own error stays far below 1e-4.
 CHECK_STEP = 0.125
-#: Scattering events Cycles follows in lit figures.
+#: Scattering events Cycles follows in lit figures, and the samples they need at least.
 LIT_BOUNCES = 4
+LIT_SAMPLES = 64
 #: Data-block collections a plot adds to; a failed plot removes what it added (objects first).
 _CREATED = ("scenes", "objects", "volumes", "materials", "cameras", "lights", "worlds")
 #: Options of the reference caster's set-up (the rest are per-render options).
@@ -89,8 +91,10 @@ class Plot:
                **changes) -> RenderResult:
         """Render with Cycles; ``path`` (PNG, EXR or TIFF) is written atomically."""
         paths = [path] if path else []
-        if self.mode == "lit":
+        if self.mode == "lit":  # scattering is stochastic: Cycles' own sampling, no grid
             changes.setdefault("volume_bounces", LIT_BOUNCES)
+            changes.setdefault("supersample", 1)
+            samples = samples or max(preset_settings(preset).samples, LIT_SAMPLES)
         return render(preset, scene=self.scene, resolution=resolution, samples=samples,
                       paths=paths, **changes)
 

@@ -108,6 +108,8 @@ _RENDER = {"name": _STR, "samples": _INT, "pixel_filter": _STR, "filter_width": 
            "max_side": _INT_NONE, "threads": _INT_NONE, "device": ("a string or null",
                                                                    _or_none(_is_str)),
            "sampling_pattern": _STR, "seed": _INT,
+           "adaptive_threshold": ("a number or null", _or_none(_is_num)),
+           "supersample": _INT,
            "background": ("three numbers or a string", lambda v: _is_str(v) or _VEC3[1](v)),
            "file_format": _STR, "color_depth": _STR}
 #: Render settings that change how fast an image is made, not the image (ignored by matches).

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import time
 
 import numpy as np
 from bench_raycast import paper_tf, paper_volume  # the same folder
@@ -38,8 +37,10 @@ def main(argv=None) -> None:
     ap.add_argument("--samples", type=int, nargs="+", default=[4, 8, 16, 32, 64])
     ap.add_argument("--step-rates", type=float, nargs="+", default=[1.0, 2.0])
     ap.add_argument("--reference-samples", type=int, default=256)
-    ap.add_argument("--adaptive", type=float, nargs="*", default=[0.01, 0.003],
+    ap.add_argument("--adaptive", type=float, nargs="*", default=[],
                     help="adaptive-sampling noise thresholds to try, at the largest --samples")
+    ap.add_argument("--supersample", type=int, nargs="*", default=[2, 3, 4],
+                    help="k×k pixel centres per pixel, filtered in numpy (1 sample each)")
     args = ap.parse_args(argv)
     res = (args.resolution,) * 2
     vol = paper_volume(args.size)
@@ -49,27 +50,39 @@ def main(argv=None) -> None:
     peer = VTKPeer(vol, tf, plots[True].camera, step=0.5 * min(vol.spacing))
     vtk = min(peer.render()[0] for _ in range(3))
     peer.close()
-    start = time.perf_counter()
-    ref = srgb8(plots[True].render("publication", samples=args.reference_samples).rgba)
-    ref_s = time.perf_counter() - start
+    stochastic = plots[True].render("publication", samples=args.reference_samples,
+                                    supersample=1, step_rate=1.0)
+    grid = plots[True].render("publication", samples=1, supersample=8, step_rate=1.0)
+    ref = srgb8(stochastic.rgba)
     print(f"paper's function {args.size}³ → {args.resolution}², VTK fixed-point {vtk:.3f} s; "
-          f"reference: {args.reference_samples} samples in {ref_s:.1f} s")
-    print("| culling | samples | step rate | s | × VTK | max levels | > 1 level |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
+          f"references: {args.reference_samples} filtered samples ({stochastic.seconds:.1f} s)"
+          f" and 8×8 pixel centres ({grid.seconds:.1f} s), which differ by "
+          f"{np.abs(srgb8(grid.rgba) - ref).max():.0f} levels at most")
+    print("| culling | samples | step rate | s | × VTK | max levels | > 1 level | "
+          "vs 8×8: max | > 1 level |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    refs = (ref, srgb8(grid.rgba))
     for cull, samples, rate in itertools.product((True, False), args.samples,
                                                  args.step_rates):
-        result = plots[cull].render("publication", samples=samples, step_rate=rate)
-        _row(f"{'on' if cull else 'off'} | {samples} | {rate:g}", result, ref, vtk)
+        result = plots[cull].render("publication", samples=samples, step_rate=rate,
+                                    supersample=1)
+        _row(f"{'on' if cull else 'off'} | {samples} | {rate:g}", result, refs, vtk)
     for threshold in args.adaptive:
-        result = plots[True].render("publication", samples=max(args.samples),
+        result = plots[True].render("publication", samples=max(args.samples), supersample=1,
                                     adaptive_threshold=threshold)
-        _row(f"on | ≤ {max(args.samples)}, adaptive {threshold:g} | 1", result, ref, vtk)
+        _row(f"on | ≤ {max(args.samples)}, adaptive {threshold:g} | 1", result, refs, vtk)
+    for k, rate in itertools.product(args.supersample, args.step_rates):
+        result = plots[True].render("publication", samples=1, supersample=k, step_rate=rate)
+        _row(f"on | {k}×{k} centres | {rate:g}", result, refs, vtk)
 
 
-def _row(what: str, result, ref, vtk: float) -> None:
-    diff = np.abs(srgb8(result.rgba) - ref)
-    print(f"| {what} | {result.seconds:.2f} | {result.seconds / vtk:.0f} | {diff.max():.0f} | "
-          f"{100 * np.mean(diff > 1):.3f} % |", flush=True)
+def _row(what: str, result, refs, vtk: float) -> None:
+    cells = []
+    for ref in refs:
+        diff = np.abs(srgb8(result.rgba) - ref)
+        cells.append(f"{diff.max():.0f} | {100 * np.mean(diff > 1):.3f} %")
+    print(f"| {what} | {result.seconds:.2f} | {result.seconds / vtk:.0f} | "
+          f"{' | '.join(cells)} |", flush=True)
 
 
 if __name__ == "__main__":

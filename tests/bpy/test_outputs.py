@@ -84,9 +84,9 @@ def test_a_full_disk_keeps_the_old_image(gaussian_plot, full_disk, suffix, monke
     full_disk.fill(free=4 << 10)
     save = volplot.cycles._save
 
-    def save_on_a_full_disk(*args):  # the limit (without a tmpfs) holds for the writer only
+    def save_on_a_full_disk(*args, **kwargs):  # without a tmpfs the limit holds for the writer
         with full_disk.limit(4 << 10):
-            return save(*args)
+            return save(*args, **kwargs)
 
     monkeypatch.setattr(volplot.cycles, "_save", save_on_a_full_disk)
     with pytest.raises(WriteError, match=f"figure\\{suffix}"):
@@ -120,3 +120,16 @@ def test_a_full_temporary_folder_is_a_clear_error(gaussian_plot, full_disk, monk
     monkeypatch.setattr(tempfile, "tempdir", str(full_disk.folder))
     with full_disk.limit(4 << 10), pytest.raises(RenderError, match="could not write its image"):
         volplot.render("check", resolution=(120, 90))
+
+
+def test_supersampled_files_hold_the_filtered_image(gaussian_plot, tmp_path):
+    """The publication preset filters 3×3 pixel centres in numpy; its files are that image
+    written through the same colour management as Blender's own render result."""
+    paths = [tmp_path / "a.png", tmp_path / "b.exr"]
+    result = volplot.render("publication", paths=paths)
+    assert result.rgba.shape == (30, 40, 4) and result.settings.supersample == 3
+    np.testing.assert_array_equal(volplot.cycles.read_exr(paths[1]), result.rgba)
+    png16 = read_uint16(paths[0])[..., :3].astype(float)
+    srgb = linear_to_srgb(np.clip(result.rgba[..., :3].astype(float), 0, 1))
+    assert np.abs(png16 - np.round(srgb * 65535)).max() <= 1
+    assert not [im for im in bpy.data.images if im.name.startswith("volplot supersampled")]
