@@ -124,9 +124,9 @@ def _set_output(scene, file_format: str, depth: str) -> None:
 
 
 def _supersample(scene, settings: RenderSettings) -> int:
-    """For ``settings.supersample`` k > 1: render pixel centres at k× the resolution with
-    ``settings.samples`` samples each (the pixel filter is then applied in numpy,
-    volplot.pixel_filter.downsample); returns k."""
+    """For ``settings.supersample`` k > 1: render pixel centres at k× the resolution, the
+    pixel's ``samples`` shared among its k² centres (at least one each); the pixel filter is
+    then applied in numpy (volplot.pixel_filter.downsample). Returns k."""
     k = int(settings.supersample or 1)
     if k < 1 or k > 8:
         raise RenderError(f"supersample={settings.supersample!r}: use 1 (off) to 8")
@@ -134,7 +134,7 @@ def _supersample(scene, settings: RenderSettings) -> int:
         r, c = scene.render, scene.cycles
         r.resolution_x, r.resolution_y = r.resolution_x * k, r.resolution_y * k
         c.pixel_filter_type, c.filter_width = "GAUSSIAN", PIXEL_CENTRE_WIDTH
-        c.samples = settings.samples  # per sub-pixel
+        c.samples = max(1, settings.samples // k**2)  # the pixel's samples over its centres
     return k
 
 

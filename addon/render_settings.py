@@ -33,8 +33,9 @@ class RenderSettings:
     sampling_pattern: str = "TABULATED_SOBOL"
     # Cycles' adaptive sampling (noise threshold; None: off, every pixel gets ``samples``)
     adaptive_threshold: float | None = None
-    # k > 1: render pixel centres at k× the resolution and apply the pixel filter in numpy
-    # (deterministic anti-aliasing, no filter-sampling noise; volplot.pixel_filter)
+    # k > 1: render pixel centres at k× the resolution (``samples`` per pixel are shared
+    # among its k² centres) and apply the pixel filter in numpy: anti-aliasing without
+    # filter-sampling noise (volplot.pixel_filter)
     supersample: int = 1
     seed: int = 0
     background: tuple[float, float, float] | str = (0.0, 0.0, 0.0)  # or "transparent"
@@ -66,7 +67,7 @@ PRESETS = {
     # noise, not the step, limits a figure's error. 3×3 pixel centres per pixel filtered in
     # numpy (one sample each, step rate 2) beat 64 filtered samples 6× in time and 30× in
     # the share of 8-bit values off by more than one level.
-    "publication": RenderSettings("publication", samples=1, pixel_filter="BLACKMAN_HARRIS",
+    "publication": RenderSettings("publication", samples=9, pixel_filter="BLACKMAN_HARRIS",
                                   filter_width=1.5, step_rate=2.0, supersample=3,
                                   file_format="PNG", color_depth="16"),
     "unbiased": RenderSettings("unbiased", samples=1024, pixel_filter="GAUSSIAN",

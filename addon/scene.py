@@ -591,9 +591,7 @@ def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings
     c = scene.cycles
     if settings.device:
         c.device = settings.device
-    # a supersampled preset renders k² pixel centres per pixel in volplot's renders; F12 in
-    # the UI gets the same number of samples, spread by Cycles' own filter
-    c.samples = settings.samples * max(1, int(settings.supersample)) ** 2
+    c.samples = settings.samples  # per pixel (supersampled renders: over its k² centres)
     c.seed = settings.seed
     c.use_adaptive_sampling = settings.adaptive_threshold is not None
     if settings.adaptive_threshold is not None:  # figures: samples go where the noise is

@@ -52,7 +52,7 @@ def main(argv=None) -> None:
     peer.close()
     stochastic = plots[True].render("publication", samples=args.reference_samples,
                                     supersample=1, step_rate=1.0)
-    grid = plots[True].render("publication", samples=1, supersample=8, step_rate=1.0)
+    grid = plots[True].render("publication", samples=64, supersample=8, step_rate=1.0)
     ref = srgb8(stochastic.rgba)
     print(f"paper's function {args.size}³ → {args.resolution}², VTK fixed-point {vtk:.3f} s; "
           f"references: {args.reference_samples} filtered samples ({stochastic.seconds:.1f} s)"
@@ -72,7 +72,8 @@ def main(argv=None) -> None:
                                     adaptive_threshold=threshold)
         _row(f"on | ≤ {max(args.samples)}, adaptive {threshold:g} | 1", result, refs, vtk)
     for k, rate in itertools.product(args.supersample, args.step_rates):
-        result = plots[True].render("publication", samples=1, supersample=k, step_rate=rate)
+        result = plots[True].render("publication", samples=k * k, supersample=k,
+                                    step_rate=rate)
         _row(f"on | {k}×{k} centres | {rate:g}", result, refs, vtk)
 
 

@@ -140,7 +140,7 @@ def test_presets_set_what_they_say(empty_scene, name):
         return
     p = apply_settings(name)
     c = s.cycles
-    assert s.render.engine == "CYCLES" and c.samples == p.samples * p.supersample**2
+    assert s.render.engine == "CYCLES" and c.samples == p.samples
     assert not c.use_adaptive_sampling and not c.use_denoising
     assert c.sample_clamp_direct == 0 and c.sample_clamp_indirect == 0
     assert c.pixel_filter_type == p.pixel_filter and c.filter_width == pytest.approx(
