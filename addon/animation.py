@@ -47,6 +47,56 @@ def turntable(recipe: provenance.Recipe, volume, n_frames: int, axis: str = "z",
     return [dataclasses.replace(recipe, camera=dataclasses.asdict(c)) for c in cameras]
 
 
+def camera_path(recipe: provenance.Recipe, volume, views, n_frames: int
+                ) -> list[provenance.Recipe]:
+    """One recipe per frame of a camera path through ``views`` (names such as "+x", "iso",
+    or direction 3-vectors), each framed like a still of that view: directions and up
+    vectors turn along great circles, distances (or orthographic scales) change linearly,
+    and the frames are spread evenly along the path's angle."""
+    from .framing import frame
+
+    if len(views) < 2 or n_frames < 2:
+        raise AnimationError("a camera path needs at least two views and two frames")
+    cam = recipe.to_camera()
+    figure = recipe.figure or {}
+    keys = [frame(volume, recipe.transfer(), view=v, projection=cam.projection,
+                  resolution=cam.resolution, clip_planes=_planes(figure.get("clip_planes")),
+                  clip_box=figure.get("clip_box")) for v in views]
+    target = np.asarray(keys[0].target, float)
+    offsets = [np.asarray(k.position, float) - target for k in keys]
+    angles = [_angle(a, b) for a, b in zip(offsets, offsets[1:])]
+    total = sum(angles) or 1.0
+    out = []
+    for t in np.linspace(0.0, total, n_frames):
+        leg = min(int(np.searchsorted(np.cumsum(angles), t, side="right")), len(angles) - 1)
+        u = (t - sum(angles[:leg])) / (angles[leg] or 1.0)
+        a, b = keys[leg], keys[leg + 1]
+        offset = _slerp(offsets[leg], offsets[leg + 1], u)
+        distance = (1 - u) * np.linalg.norm(offsets[leg]) + u * np.linalg.norm(
+            offsets[leg + 1])
+        camera = a.replace(
+            position=tuple(target + offset / np.linalg.norm(offset) * distance),
+            up=tuple(_slerp(np.asarray(a.up, float), np.asarray(b.up, float), u)),
+            ortho_scale=(1 - u) * a.ortho_scale + u * b.ortho_scale,
+            clip_end=max(a.clip_end, b.clip_end), clip_start=min(a.clip_start, b.clip_start))
+        out.append(dataclasses.replace(recipe, camera=dataclasses.asdict(camera)))
+    return out
+
+
+def _angle(a, b) -> float:
+    c = np.dot(a, b) / (np.linalg.norm(a) * np.linalg.norm(b))
+    return float(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+def _slerp(a, b, u: float):
+    """The unit vector a fraction ``u`` of the way from ``a`` to ``b`` on a great circle."""
+    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+    angle = _angle(a, b)
+    if angle < 1e-9:
+        return a
+    return (np.sin((1 - u) * angle) * a + np.sin(u * angle) * b) / np.sin(angle)
+
+
 def series_range(frames) -> tuple[float, float]:
     """One value range for a whole time series: the lowest of the frames' 1st and the
     highest of their 99th percentiles (each frame read once)."""

@@ -228,6 +228,10 @@ def animate(args) -> None:
                 args.clim = animation.series_range(frames)
             _, recipe = _job(args, out, volume=frames[0])
             recipes, volumes = animation.series(recipe, frames, out.parent), frames
+        elif args.path:
+            volume, recipe = _job(args, out)
+            recipes = animation.camera_path(recipe, volume, args.path.split(","), args.frames)
+            volumes = volume
         else:
             volume, recipe = _job(args, out)
             recipes = animation.turntable(recipe, volume, args.turntable, args.axis,
@@ -403,17 +407,21 @@ def _render_parser(sub) -> None:
                    help="also compare Cycles with the reference caster; exit 1 past --tolerance")
     r.add_argument("--tolerance", type=float, default=1e-3, help="largest RMSE that passes")
     r.set_defaults(run=render)
-    a = sub.add_parser("animate", help="a turntable or a time series as numbered frames "
-                       "(each with its sidecar) and a GIF or MP4",
+    a = sub.add_parser("animate", help="a turntable, camera path or time series as numbered "
+                       "frames (each with its sidecar) and a GIF or MP4",
                        description="Render the frames OUT_0000.png, OUT_0001.png, ... of a "
-                       "turntable (--turntable N) or of a time series (--series: a 4-D file or "
-                       "a glob such as 'run/t*.npy', one colour range for all frames). Frames "
-                       "already written with a matching sidecar are not rendered again.")
+                       "turntable (--turntable N), a camera path (--path) or a time series "
+                       "(--series: a 4-D file or a glob such as 'run/t*.npy', one colour range "
+                       "for all frames). Frames already written with a matching sidecar are not "
+                       "rendered again.")
     a.add_argument("input", help="volume file, 4-D file or glob pattern")
     a.add_argument("-o", "--out", required=True, help="frame name, e.g. frames/spin.png")
     kind = a.add_mutually_exclusive_group(required=True)
     kind.add_argument("--turntable", type=int, metavar="N", help="N frames around the data")
     kind.add_argument("--series", action="store_true", help="one frame per time step")
+    kind.add_argument("--path", metavar="V1,V2,...", help="a camera path through these views "
+                      "(e.g. +x,iso,+z), --frames frames along it")
+    a.add_argument("--frames", type=int, default=36, help="frames of a --path (default 36)")
     a.add_argument("--axis", default="z", choices=["x", "y", "z"], help="turntable axis")
     a.add_argument("--gif", help="also write this GIF of the frames")
     a.add_argument("--mp4", help="also write this MP4 (needs imageio-ffmpeg)")

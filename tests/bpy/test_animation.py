@@ -77,3 +77,19 @@ def test_animate_refuses_what_it_cannot_do(blob, tmp_path):
     movie = run("animate", str(blob), "--turntable", "2", *SMALL, "-o",
                 str(tmp_path / "f.png"), "--gif", str(tmp_path / "f.avi"))
     assert movie.returncode == 2 and ".gif or .mp4" in movie.stderr
+
+
+def test_a_camera_path_goes_through_its_views(blob, tmp_path):
+    out = tmp_path / "path" / "p.png"
+    proc = run("animate", str(blob), "--path", "+x,iso,+z", "--frames", "5", *SMALL,
+               "--projection", "ORTHO", "-o", str(out))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    cams = [read_sidecar(tmp_path / "path" / f"p_{k:04d}.png").to_camera() for k in range(5)]
+    ends = [np.subtract(c.position, c.target) for c in (cams[0], cams[-1])]
+    first, last = (e / np.linalg.norm(e) for e in ends)
+    np.testing.assert_allclose(first, [1, 0, 0], atol=1e-9)  # starts looking from +x
+    np.testing.assert_allclose(last, [0, 0, 1], atol=1e-9)   # ends looking from +z
+    steps = [np.degrees(np.arccos(np.clip(np.dot(*(
+        np.subtract(c.position, c.target) / np.linalg.norm(np.subtract(c.position, c.target))
+        for c in pair)), -1, 1))) for pair in zip(cams, cams[1:])]
+    np.testing.assert_allclose(steps, steps[0], rtol=1e-6)  # evenly spread along the path
