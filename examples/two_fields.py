@@ -23,7 +23,7 @@ def main() -> None:
     # inside Blender (blender -b --python this.py -- --quick) the script's own arguments
     # follow '--'
     args = ap.parse_args(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else None)
-    n, size, samples = (32, 64, 4) if args.quick else (128, 512, 32)
+    n, size = (32, 64) if args.quick else (128, 512)
     bounds = ((-1, 1),) * 3
     density = volplot.Volume.from_expression(
         "exp(-((x*x + y*y)/0.15 + z*z/0.01)) + exp(-((x - 0.55)**2 + (y - 0.3)**2 + z*z)/0.02)",
@@ -38,7 +38,7 @@ def main() -> None:
         gradient_ramp=([0.0, 2.0, 8.0], [0.3, 0.7, 1.0]))
     p = volplot.plot(volume, cmap=tf, view=(1.0, 0.35, 0.8), projection="PERSP",
                      resolution=(size, size), empty=True)
-    p.render("publication", path=args.out, samples=samples)
+    p.render("publication", path=args.out)  # 3×3 pixel centres per pixel, no filter noise
     print(f"wrote {args.out}")
     print(p.check())
 
