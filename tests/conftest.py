@@ -64,9 +64,14 @@ def _mount_tmpfs(folder: Path, options: str) -> bool:
 
 
 def _unmount(folder: Path) -> None:
-    import subprocess
+    """Detach the tmpfs by the system call itself: umount(8) needs a mount table, which a
+    chroot without /proc (the real-Blender tier's) lacks."""
+    import ctypes
+    import ctypes.util
 
-    subprocess.run(["umount", "-l", str(folder)], capture_output=True)
+    libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
+    if libc.umount2(str(folder).encode(), 2) != 0:  # MNT_DETACH
+        raise OSError(ctypes.get_errno(), f"could not unmount the test tmpfs {folder}")
 
 
 class FullDisk:

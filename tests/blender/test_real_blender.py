@@ -12,10 +12,11 @@ ROOT = Path(__file__).resolve().parents[2]
 def test_bpy_tier_passes_in_blender_4_3():
     proc = subprocess.run([str(ROOT / "tools" / "real_blender.sh"), "trixie"], cwd=ROOT,
                           capture_output=True, text=True, timeout=1800)
-    tail = (proc.stdout + proc.stderr)[-3000:]
+    tail = proc.stdout[-3000:] + proc.stderr[-2000:]
     assert proc.returncode == 0, tail
-    assert "Blender 4.3" in proc.stdout + proc.stderr and " passed" in tail, tail
-    assert "failed" not in tail.splitlines()[-1], tail
+    summary = proc.stdout.strip().splitlines()[-1]  # pytest's closing line, in stdout
+    assert "Blender 4.3" in proc.stdout and " passed" in summary, tail
+    assert "failed" not in summary and "error" not in summary, tail
 
 
 def test_installed_zip_runs_readme_and_examples_twice_in_blender_4_3(tmp_path):
