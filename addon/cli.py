@@ -342,7 +342,7 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--size", type=int, default=512, help="image width and height in pixels")
     d.add_argument("--voxels", type=int, default=96, help="grid points per axis")
     d.add_argument("--samples", type=int, help="Cycles samples per pixel (default: the "
-                   "publication preset's 9, on a 3×3 grid of pixel centres)")
+                   "publication preset's 4, on a 2×2 grid of pixel centres)")
     d.add_argument("--cmap", default="viridis")
     d.add_argument("--view", default="figure", help="+x, -x, +y, -y, +z, -z, iso or figure")
     d.add_argument("--unit-distance", type=float,

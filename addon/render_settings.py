@@ -64,11 +64,12 @@ PRESETS = {
                               step_rate=2.0, max_side=256, file_format="PNG",
                               color_depth="8"),
     # Measured (bench/bench_publication.py, docs/benchmarks.md): the pixel filter's sampling
-    # noise, not the step, limits a figure's error. 3×3 pixel centres per pixel filtered in
-    # numpy (one sample each, step rate 2) beat 64 filtered samples 6× in time and 30× in
-    # the share of 8-bit values off by more than one level.
-    "publication": RenderSettings("publication", samples=9, pixel_filter="BLACKMAN_HARRIS",
-                                  filter_width=1.5, step_rate=2.0, supersample=3,
+    # noise, not the step, limits a figure's error. 2×2 pixel centres per pixel filtered in
+    # numpy (one sample each, step rate 2) are within one 8-bit level of a converged render
+    # of the paper's function (256³ → 512²) in 13× VTK's time; 64 filtered samples leave 4
+    # levels in 205×.
+    "publication": RenderSettings("publication", samples=4, pixel_filter="BLACKMAN_HARRIS",
+                                  filter_width=1.5, step_rate=2.0, supersample=2,
                                   file_format="PNG", color_depth="16"),
     "unbiased": RenderSettings("unbiased", samples=1024, pixel_filter="GAUSSIAN",
                                filter_width=PIXEL_CENTRE_WIDTH, biased=False),

@@ -36,7 +36,8 @@ def main(argv=None) -> None:
     ap.add_argument("--resolution", type=int, default=256)
     ap.add_argument("--samples", type=int, nargs="+", default=[4, 8, 16, 32, 64])
     ap.add_argument("--step-rates", type=float, nargs="+", default=[1.0, 2.0])
-    ap.add_argument("--reference-samples", type=int, default=256)
+    ap.add_argument("--reference-samples", type=int, default=256,
+                    help="samples of the filtered reference (0: only the 8×8-centre one)")
     ap.add_argument("--adaptive", type=float, nargs="*", default=[],
                     help="adaptive-sampling noise thresholds to try, at the largest --samples")
     ap.add_argument("--supersample", type=int, nargs="*", default=[2, 3, 4],
@@ -50,18 +51,21 @@ def main(argv=None) -> None:
     peer = VTKPeer(vol, tf, plots[True].camera, step=0.5 * min(vol.spacing))
     vtk = min(peer.render()[0] for _ in range(3))
     peer.close()
-    stochastic = plots[True].render("publication", samples=args.reference_samples,
-                                    supersample=1, step_rate=1.0)
     grid = plots[True].render("publication", samples=64, supersample=8, step_rate=1.0)
-    ref = srgb8(stochastic.rgba)
+    refs = [srgb8(grid.rgba)]
+    heading = f"8×8 pixel centres ({grid.seconds:.1f} s)"
+    if args.reference_samples:  # 0: the grid reference only (large scenes)
+        stochastic = plots[True].render("publication", samples=args.reference_samples,
+                                        supersample=1, step_rate=1.0)
+        refs.insert(0, srgb8(stochastic.rgba))
+        heading = (f"{args.reference_samples} filtered samples ({stochastic.seconds:.1f} s) "
+                   f"and {heading}, which differ by "
+                   f"{np.abs(refs[1] - refs[0]).max():.0f} levels at most")
     print(f"paper's function {args.size}³ → {args.resolution}², VTK fixed-point {vtk:.3f} s; "
-          f"references: {args.reference_samples} filtered samples ({stochastic.seconds:.1f} s)"
-          f" and 8×8 pixel centres ({grid.seconds:.1f} s), which differ by "
-          f"{np.abs(srgb8(grid.rgba) - ref).max():.0f} levels at most")
-    print("| culling | samples | step rate | s | × VTK | max levels | > 1 level | "
-          "vs 8×8: max | > 1 level |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    refs = (ref, srgb8(grid.rgba))
+          f"references: {heading}")
+    columns = " | ".join(["max levels | > 1 level"] * len(refs))
+    print(f"| culling | samples | step rate | s | × VTK | {columns} |")
+    print("| --- " * (5 + 2 * len(refs)) + "|")
     for cull, samples, rate in itertools.product((True, False), args.samples,
                                                  args.step_rates):
         result = plots[cull].render("publication", samples=samples, step_rate=rate,

@@ -38,7 +38,7 @@ def main() -> None:
         gradient_ramp=([0.0, 2.0, 8.0], [0.3, 0.7, 1.0]))
     p = volplot.plot(volume, cmap=tf, view=(1.0, 0.35, 0.8), projection="PERSP",
                      resolution=(size, size), empty=True)
-    p.render("publication", path=args.out)  # 3×3 pixel centres per pixel, no filter noise
+    p.render("publication", path=args.out)  # 2×2 pixel centres per pixel, no filter noise
     print(f"wrote {args.out}")
     print(p.check())
 

@@ -92,6 +92,20 @@ def main(argv=None) -> None:
         version = tomllib.loads((ROOT / "blender_manifest.toml").read_text())["version"]
         for zip_path in sorted(Path(args.output_dir).glob(f"volplot-{version}-*.zip")):
             print(f"{zip_path}: {zip_path.stat().st_size / 2**20:.1f} MiB")
+        own = Path(args.output_dir) / f"volplot-{version}-{this_platform()}.zip"
+        if own.exists():  # the newest file: `ls -t dist/*.zip | head -1` is this machine's
+            os.utime(own)
+
+
+def this_platform() -> str:
+    """This machine's platform in Blender's zip names (linux_x64, macos_arm64, …)."""
+    import platform
+
+    system = {"Linux": "linux", "Darwin": "macos", "Windows": "windows"}.get(
+        platform.system(), platform.system().lower())
+    machine = {"x86_64": "x64", "AMD64": "x64", "arm64": "arm64", "aarch64": "arm64"}.get(
+        platform.machine(), platform.machine())
+    return f"{system}_{machine}"
 
 
 if __name__ == "__main__":

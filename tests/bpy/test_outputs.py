@@ -123,11 +123,11 @@ def test_a_full_temporary_folder_is_a_clear_error(gaussian_plot, full_disk, monk
 
 
 def test_supersampled_files_hold_the_filtered_image(gaussian_plot, tmp_path):
-    """The publication preset filters 3×3 pixel centres in numpy; its files are that image
+    """The publication preset filters 2×2 pixel centres in numpy; its files are that image
     written through the same colour management as Blender's own render result."""
     paths = [tmp_path / "a.png", tmp_path / "b.exr"]
     result = volplot.render("publication", paths=paths)
-    assert result.rgba.shape == (30, 40, 4) and result.settings.supersample == 3
+    assert result.rgba.shape == (30, 40, 4) and result.settings.supersample == 2
     np.testing.assert_array_equal(volplot.cycles.read_exr(paths[1]), result.rgba)
     png16 = read_uint16(paths[0])[..., :3].astype(float)
     srgb = linear_to_srgb(np.clip(result.rgba[..., :3].astype(float), 0, 1))
