@@ -126,7 +126,7 @@ def _job(args, out: Path, volume=None):
               len(views) > 1 else args.scalebar, "axes": args.axes,
               "title": args.title or "", "width": args.width, "dpi": args.dpi,
               "label": args.label or "", "space": args.orientation,
-              "background": _background(args.figure_background)}
+              "background": _background(args.figure_background), "depth": args.depth}
     folder = out.parent if str(out.parent) else Path(".")
     recipe = render_job.recipe_for(source, volume, tf, cameras, settings, figure, folder,
                                    {**sampling, **options})
@@ -136,7 +136,7 @@ def _job(args, out: Path, volume=None):
 #: Figure-wide keys of a `volplot figure` spec; every other key of a panel (or of
 #: "defaults") is a `volplot render` option, written as in JSON ("opacity_from": "30%").
 _SPEC_LAYOUT = ("width", "columns", "colorbar", "scalebar", "axes", "title", "dpi",
-                "figure_background", "orientation")
+                "figure_background", "orientation", "depth")
 
 
 def figure(args) -> int:
@@ -466,6 +466,9 @@ def _job_arguments(r) -> None:
     fig.add_argument("--width", default="single",
                      help="single (89 mm), double (183 mm), or e.g. 120mm, 3.5in")
     fig.add_argument("--dpi", type=float, default=300, help="raster resolution (default 300)")
+    fig.add_argument("--depth", type=int, choices=[8, 16], default=8,
+                     help="bits per channel of a PNG or TIFF figure (16 keeps the renders' "
+                     "precision)")
     fig.add_argument("--figure-background", default="white",
                      help="the figure's colour around the renders: white, black, transparent "
                      "or linear R,G,B")

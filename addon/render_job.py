@@ -23,7 +23,7 @@ FIGURE_DEFAULTS = {"colorbar": False, "scalebar": False, "axes": False, "title":
                    "width": "single", "dpi": 300, "label": "", "space": None,
                    "background": [1.0, 1.0, 1.0], "panels": None, "titles": None,
                    "clip_planes": (), "clip_box": None, "panel_recipes": None,
-                   "columns": None}
+                   "columns": None, "depth": 8}
 BARE = (".png", ".tif", ".tiff", ".exr")
 FIGURES = (".png", ".tif", ".tiff", ".pdf", ".svg")
 
@@ -201,6 +201,6 @@ def _write_figure(output: Path, panels, figure: dict, recipe) -> None:
     suffix = output.suffix.lower()
     metadata = provenance.pdf_metadata(recipe, format=suffix.lstrip(".")) \
         if suffix in (".pdf", ".svg") else None
-    save(fig, output, dpi=figure["dpi"], metadata=metadata)
+    save(fig, output, dpi=figure["dpi"], metadata=metadata, depth=figure["depth"])
     if suffix == ".png":
         provenance.embed_png(output, recipe)

@@ -219,18 +219,29 @@ def _colorbar(cax, panel: Panel, orientation: str, font_size: float, ink) -> Non
     getattr(cax, f"{across}axis").label.set_fontsize(font_size - 2)
 
 
-def save(fig, path, dpi: float = 300, metadata: dict | None = None) -> Path:
+def save(fig, path, dpi: float = 300, metadata: dict | None = None, depth: int = 8) -> Path:
     """Write ``fig`` atomically (format from the suffix): PNG or TIFF at ``dpi`` (the DPI is
-    recorded in the file), or PDF/SVG with vector text and lines, fonts embedded and the
-    render as an embedded raster at its own resolution. ``metadata``: matplotlib's, with
-    the keys of the format (SVG takes Dublin Core keys such as Description)."""
+    recorded in the file; ``depth=16`` keeps the renders at 16 bits, volplot.figure.deep),
+    or PDF/SVG with vector text and lines, fonts embedded and the render as an embedded
+    raster at its own resolution. ``metadata``: matplotlib's, with the keys of the format
+    (SVG takes Dublin Core keys such as Description)."""
     from matplotlib import rc_context
 
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in FORMATS:
         raise FigureError(f"{path}: a figure is written as one of {', '.join(FORMATS)}")
+    if depth not in (8, 16):
+        raise FigureError(f"depth={depth!r}: figure rasters are 8 or 16 bits")
     path.parent.mkdir(parents=True, exist_ok=True)
+    if depth == 16 and suffix in (".png", ".tif", ".tiff"):
+        from . import deep
+
+        pixels = deep.raster16(fig, dpi)
+        writer = deep.write_png16 if suffix == ".png" else deep.write_tiff16
+        with replacing(path, check=check_image) as tmp:
+            writer(tmp, pixels, dpi)
+        return path
     kwargs = {"dpi": dpi, "facecolor": fig.get_facecolor()}
     if metadata and suffix in (".pdf", ".svg", ".png"):
         kwargs["metadata"] = metadata

@@ -54,8 +54,9 @@ def pixels_per_unit(camera, at=None) -> float:
 def show_render(ax, rgba_srgb) -> None:
     """Show an (H, W, 3|4) display-ready image in ``ax`` with pixel data coordinates."""
     h, w = rgba_srgb.shape[:2]
-    ax.imshow(rgba_srgb, extent=(-0.5, w - 0.5, h - 0.5, -0.5), interpolation="none",
-              origin="upper")
+    image = ax.imshow(rgba_srgb, extent=(-0.5, w - 0.5, h - 0.5, -0.5), interpolation="none",
+                      origin="upper")
+    image.set_gid("volplot-render")  # what a 16-bit raster keeps at full precision (deep)
     ax.set_xlim(-0.5, w - 0.5)
     ax.set_ylim(h - 0.5, -0.5)
     ax.set_axis_off()

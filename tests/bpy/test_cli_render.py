@@ -207,3 +207,15 @@ def test_bad_figure_specs_say_what_is_wrong(nifti, spec, message):
     path.write_text(json.dumps(spec))
     proc = run("figure", str(path), cwd=nifti.parent)
     assert proc.returncode == 2 and message in proc.stderr, proc.stderr
+
+
+def test_a_sixteen_bit_figure_from_the_command_line(nifti):
+    out = nifti.parent / "deep.png"
+    proc = run("render", str(nifti), "--colorbar", "--size", "48x40", "--samples", "1",
+               "--depth", "16", "--dpi", "100", "-o", str(out))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    data = out.read_bytes()
+    assert data[24] == 16 and data[25] == 6  # IHDR: 16 bits, RGBA
+    assert read_sidecar(out).figure["depth"] == 16
+    with Image.open(out) as im:  # the provenance chunk went into the 16-bit file too
+        assert "volplot" in im.text

@@ -220,3 +220,53 @@ def test_side_letters_of_the_three_standard_views():
     assert letters["front"] == {"left": "R", "right": "L"}
     with pytest.raises(Exception, match="orthographic view along a world axis"):
         overlays.draw_side_letters(image_axes(PERSP)[1], PERSP)
+
+
+def _gradient_panel():
+    """A render whose values fall between 8-bit levels (a slow ramp)."""
+    img = np.zeros((100, 200, 4), np.float32)
+    img[..., 0] = np.linspace(0.2, 0.21, 200)[None, :]  # less than three 8-bit levels
+    img[..., 3] = 1.0
+    return Panel(img, ORTHO, units="mm")
+
+
+@pytest.mark.parametrize("suffix", [".png", ".tif"])
+def test_sixteen_bit_figures_keep_the_renders_precision(tmp_path, suffix):
+    import tifffile
+    from PIL import Image
+
+    fig = compose([_gradient_panel()], width="single", colorbar=None, scalebar=True,
+                  background=(1.0, 1.0, 1.0))
+    eight = np.asarray(Image.open(save(fig, tmp_path / "f8.png", dpi=150)).convert("RGBA"),
+                       float)
+    path = save(fig, tmp_path / f"f16{suffix}", dpi=150, depth=16)
+    if suffix == ".tif":
+        deep = tifffile.imread(path).astype(float)
+        with tifffile.TiffFile(path) as tif:
+            assert tif.pages.first.tags["XResolution"].value == (150, 1)
+    else:
+        deep = _read_png16(path)
+        data = path.read_bytes()
+        assert data[24] == 16 and data[25] == 6  # 16-bit RGBA
+        assert int.from_bytes(data[data.index(b"pHYs") + 4:][:4], "big") == round(150 / 0.0254)
+    assert deep.shape == eight.shape
+    # the same figure: Agg blends antialiased marks over the render in 8 bits, deep in floats
+    assert np.abs(deep / 257 - eight).max() <= 2 and np.mean(np.abs(deep / 257 - eight) > 1) < 1e-3
+    inside = deep[20:-20, 20:-20, 0]  # in the render: more shades than 8 bits can hold
+    assert len(np.unique(inside)) > 3 * len(np.unique(np.round(inside / 257)))
+
+
+def _read_png16(path):
+    """The pixels of the unfiltered 16-bit RGBA PNG that deep.write_png16 writes."""
+    data = path.read_bytes()
+    w, h = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+    i = data.index(b"IDAT")
+    n = int.from_bytes(data[i - 4:i], "big")
+    raw = np.frombuffer(zlib.decompress(data[i + 4:i + 4 + n]), np.uint8).reshape(h, -1)
+    assert (raw[:, 0] == 0).all()  # filter type 0 on every row
+    return raw[:, 1:].copy().view(">u2").reshape(h, w, 4).astype(float)
+
+
+def test_depth_is_8_or_16(tmp_path):
+    with pytest.raises(FigureError, match="8 or 16"):
+        save(compose([_panel()], colorbar=None), tmp_path / "f.png", depth=12)
