@@ -13,6 +13,7 @@ the same in every frame.
 from __future__ import annotations
 
 import dataclasses
+import os
 from pathlib import Path
 
 import numpy as np
@@ -185,12 +186,28 @@ def write_movie(frames, output, fps: float = 12.0) -> Path:
     return output
 
 
-def _mp4(path: Path, images, fps: float) -> None:
+def _ffmpeg():
+    """imageio-ffmpeg with a runnable FFmpeg. Blender installs an extension's wheels without
+    their file modes, so the bundled binary (the extension's own file) gets its execute bit
+    back here."""
     try:
         import imageio_ffmpeg
     except ImportError:
-        raise AnimationError("MP4 needs the imageio-ffmpeg package (pip install "
-                             "imageio-ffmpeg); write a .gif instead") from None
+        raise AnimationError("MP4 needs the imageio-ffmpeg package (bundled in the "
+                             "extension; pip install imageio-ffmpeg elsewhere); write a .gif "
+                             "instead") from None
+    for exe in (Path(imageio_ffmpeg.__file__).parent / "binaries").glob("ffmpeg-*"):
+        if not os.access(exe, os.X_OK):  # before imageio-ffmpeg looks (it caches the answer)
+            exe.chmod(exe.stat().st_mode | 0o111)
+    try:
+        imageio_ffmpeg.get_ffmpeg_exe()
+    except RuntimeError as exc:
+        raise AnimationError(f"MP4: {exc}; write a .gif instead") from None
+    return imageio_ffmpeg
+
+
+def _mp4(path: Path, images, fps: float) -> None:
+    imageio_ffmpeg = _ffmpeg()
     w, h = images[0].size
     writer = imageio_ffmpeg.write_frames(str(path), (w - w % 2, h - h % 2), fps=fps,
                                          codec="libx264", pix_fmt_out="yuv420p",

@@ -49,3 +49,8 @@ def assert_no_harm(facts: dict) -> None:
         assert mpl["file"].startswith(mpl["bundled"][0]), mpl
     assert mpl["agg_shape"] == [150, 200, 4], mpl
     assert mpl["pdf"] > 0 and mpl["pdf_header"] == "%PDF", mpl
+    movie = facts["mp4"]  # MP4s by the FFmpeg bundled with the extension
+    assert "error" not in movie, movie["error"]
+    assert movie["size"] > 0
+    if not facts["bpy_module"]:
+        assert "/extensions/" in movie["ffmpeg"], movie

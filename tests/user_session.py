@@ -94,6 +94,7 @@ for round_ in range(2):
 for name in ("figure.png", "blob.png"):
     facts[name] = (work / "out" / name).stat().st_size if (work / "out" / name).exists() else 0
 import volplot  # noqa: E402  (the installed extension's library)
+import volplot.animation  # noqa: E402
 
 facts["volplot_file"] = volplot.__file__
 facts["volplot_in_extension"] = Path(volplot.__file__).is_relative_to(ext_root)
@@ -141,4 +142,16 @@ try:
     mpl["pdf_header"] = pdf.read_bytes()[:4].decode("latin-1")
 except Exception:  # ImportError where the wheels are missing
     mpl["error"] = traceback.format_exc()[-1500:]
+
+# an MP4 of two of the session's frames, by the extension's bundled FFmpeg
+movie = facts["mp4"] = {}
+try:
+    frames = [str(work / "out" / f"{s.stem}-{k}.png") for s in examples[:1] for k in (0, 1)]
+    movie["size"] = volplot.animation.write_movie(frames, work / "out" / "two.mp4").stat(
+        ).st_size
+    import imageio_ffmpeg
+
+    movie["ffmpeg"] = imageio_ffmpeg.get_ffmpeg_exe()
+except Exception:
+    movie["error"] = traceback.format_exc()[-1500:]
 print("FACTS " + json.dumps(facts))

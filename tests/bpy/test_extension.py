@@ -39,7 +39,8 @@ def _blender_ext():
 
 def test_linux_zip_bundles_matplotlib_for_python_3_11_and_3_13_only(built_zip):
     """One zip per platform; the Linux x86-64 one holds matplotlib and its compiled
-    dependencies for Blender's Python 3.11 and 3.13, no other platform's wheels, no numpy."""
+    dependencies for Blender's Python 3.11 and 3.13 and imageio-ffmpeg's Linux FFmpeg, no
+    other platform's wheels, no numpy."""
     import zipfile
 
     ext = _blender_ext()
@@ -55,7 +56,9 @@ def test_linux_zip_bundles_matplotlib_for_python_3_11_and_3_13_only(built_zip):
             found = [w for w in binary if w.startswith(f"{name}-") and f"-{tag}-{tag}-" in w]
             assert len(found) == 1 and "manylinux" in found[0], (name, tag, binary)
             assert found[0].endswith("_x86_64.whl"), found
-    assert len(binary) == 8, binary
+    ffmpeg = [w for w in binary if w.startswith("imageio_ffmpeg-")]  # MP4s inside Blender
+    assert len(ffmpeg) == 1 and "manylinux" in ffmpeg[0] and "-py3-none-" in ffmpeg[0]
+    assert len(binary) == 9, binary
     for wheel in binary:  # Blender's own reading of each wheel's platform tag
         assert ext.blender_platforms_from_wheel_platform(
             wheel.removesuffix(".whl").split("-")[-1]) == ["linux-x64"], wheel
@@ -67,7 +70,7 @@ def test_linux_zip_bundles_matplotlib_for_python_3_11_and_3_13_only(built_zip):
     ext.pkg_manifest_dict_apply_build_generated_table(manifest)  # as Blender reads it
     assert manifest["platforms"] == ["linux-x64"]
     assert sorted(manifest["wheels"]) == sorted(f"./wheels/{w}" for w in wheels)
-    assert built_zip.stat().st_size < 60 * 2**20  # about 45 MiB: the wheels as PyPI serves them
+    assert built_zip.stat().st_size < 90 * 2**20  # about 73 MiB: the wheels as PyPI serves them
 
 
 def test_manifest_version_matches_library():
