@@ -270,3 +270,23 @@ def _read_png16(path):
 def test_depth_is_8_or_16(tmp_path):
     with pytest.raises(FigureError, match="8 or 16"):
         save(compose([_panel()], colorbar=None), tmp_path / "f.png", depth=12)
+
+
+def test_a_transparent_figure_keeps_the_renders_alpha(tmp_path):
+    from PIL import Image
+
+    img = np.zeros((100, 200, 4), np.float32)
+    img[40:60, 80:120] = [0.25, 0.0, 0.0, 0.5]  # premultiplied, as Cycles' film gives it
+    fig = compose([Panel(img, ORTHO, units="mm")], colorbar=None, background=None)
+    with Image.open(save(fig, tmp_path / "clear.png", dpi=100)) as im:
+        rgba = np.asarray(im.convert("RGBA"), float)
+    assert rgba[2, 2, 3] == 0  # no figure background
+    ax = fig.axes[0].get_position()
+    h, w = rgba.shape[:2]
+    row = int((1 - (ax.y0 + ax.y1) / 2) * h)
+    col = int((ax.x0 + ax.x1) / 2 * w)
+    assert rgba[row, col, 3] == pytest.approx(127.5, abs=1)  # the render's own alpha
+    straight = linear_to_srgb(np.array([0.5]))[0] * 255  # 0.25 / 0.5, shown in sRGB
+    assert rgba[row, col, 0] == pytest.approx(straight, abs=1.5)
+    corner = rgba[int((1 - ax.y1) * h) + 3, int(ax.x0 * w) + 3]
+    assert corner[3] == 0  # transparent render pixels stay transparent
