@@ -38,10 +38,11 @@ def turntable(recipe: provenance.Recipe, volume, n_frames: int, axis: str = "z",
     centre, every frame at one distance that keeps the visible part inside the frame."""
     from .camera import turntable as orbit
     from .framing import visible_bounds
+    from .render_job import clip_planes
 
     cam = recipe.to_camera()
     figure = recipe.figure or {}
-    box, points = visible_bounds(volume, recipe.transfer(), _planes(figure.get("clip_planes")),
+    box, points = visible_bounds(volume, recipe.transfer(), clip_planes(figure.get("clip_planes")),
                                  figure.get("clip_box"))
     cameras = orbit(box, n_frames, axis=axis, view=view, projection=cam.projection,
                     resolution=cam.resolution, lens=cam.lens, points=points)
@@ -55,13 +56,14 @@ def camera_path(recipe: provenance.Recipe, volume, views, n_frames: int
     vectors turn along great circles, distances (or orthographic scales) change linearly,
     and the frames are spread evenly along the path's angle."""
     from .framing import frame
+    from .render_job import clip_planes
 
     if len(views) < 2 or n_frames < 2:
         raise AnimationError("a camera path needs at least two views and two frames")
     cam = recipe.to_camera()
     figure = recipe.figure or {}
     keys = [frame(volume, recipe.transfer(), view=v, projection=cam.projection,
-                  resolution=cam.resolution, clip_planes=_planes(figure.get("clip_planes")),
+                  resolution=cam.resolution, clip_planes=clip_planes(figure.get("clip_planes")),
                   clip_box=figure.get("clip_box")) for v in views]
     target = np.asarray(keys[0].target, float)
     offsets = [np.asarray(k.position, float) - target for k in keys]
@@ -120,10 +122,6 @@ def series(recipe: provenance.Recipe, frames: list, folder) -> list[provenance.R
             "frame")) if source else provenance.describe_input(volume, folder))
         out.append(dataclasses.replace(recipe, input=described))
     return out
-
-
-def _planes(planes):
-    return tuple((tuple(a), tuple(b)) for a, b in planes or ())
 
 
 def render(recipes, output, volumes=None, folder=None, progress=None) -> dict:

@@ -110,7 +110,7 @@ def _job(args, out: Path, volume=None):
     from .volume import as_volume
 
     options = {"labels": True} if args.labels else {}
-    expression = not render_job._is_path(args.input)
+    expression = not render_job.names_file(args.input)
     sampling = {"bounds": ((-1, 1),) * 3, "shape": (args.voxels,) * 3} if expression else {}
     source = args.input if volume is None else None
     if volume is None:
@@ -186,24 +186,19 @@ def figure(args) -> int:
 
 def _spec_arguments(spec_path: Path, options: dict, k: int):
     """The `volplot render` arguments of panel ``k`` of a spec (paths relative to it)."""
+    from .render_job import names_file
+
     if "input" not in options:
         raise VolplotError(f"{spec_path}: panel {k} has no \"input\"")
     args = parser().parse_args(["render", "placeholder"])
     for key, value in options.items():
         name = key.replace("-", "_")
-        if name in ("input", "tf") and _names_file(value):
+        if name in ("input", "tf") and names_file(value):
             value = str(spec_path.parent / value) if not Path(value).is_absolute() else value
         if not hasattr(args, name) or name in ("out", "from_", "check"):
             raise VolplotError(f"{spec_path}: panel {k}: unknown option {key!r}")
         setattr(args, name, value)
     return args
-
-
-def _names_file(value) -> bool:
-    """Whether a spec value names a file (not an expression)."""
-    from .render_job import _is_path
-
-    return isinstance(value, str) and _is_path(value)
 
 
 def animate(args) -> None:

@@ -110,7 +110,7 @@ def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check
     cameras = [Camera(**_camera_args(c)) for c in own.get("panels") or []] \
         or [recipe.to_camera()]
     tf, settings = recipe.transfer(), recipe.settings()
-    planes, clip_box = _planes(own["clip_planes"]), own["clip_box"]
+    planes, clip_box = clip_planes(own["clip_planes"]), own["clip_box"]
     box = visible_bounds(volume, tf, planes, clip_box)[0]
     bounds = (tuple(np.maximum(box[0], volume.bounds[0])),  # what the views frame
               tuple(np.minimum(box[1], volume.bounds[1])))
@@ -137,7 +137,8 @@ def _camera_args(d: dict) -> dict:
     return {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
 
 
-def _planes(planes):
+def clip_planes(planes) -> tuple:
+    """Clip planes as a recipe stores them (JSON lists) back as ``((point, normal), …)``."""
     return tuple((tuple(point), tuple(normal)) for point, normal in planes or ())
 
 
@@ -155,7 +156,7 @@ def recipe_for(source, volume, tf, cameras, settings, figure: dict, folder,
         source = inp["file"]
     if source is None:
         described = provenance.describe_input(volume, folder)
-    elif isinstance(source, str) and not _is_path(source):
+    elif isinstance(source, str) and not names_file(source):
         described = provenance.describe_input(source, folder, **options)
     else:
         described = provenance.describe_input(source, folder,
@@ -166,10 +167,11 @@ def recipe_for(source, volume, tf, cameras, settings, figure: dict, folder,
     return provenance.Recipe(described, tf, cameras[0], settings, figure)
 
 
-def _is_path(text: str) -> bool:
+def names_file(text) -> bool:
+    """Whether a source string names a file or folder (not an expression)."""
     from .volume import _looks_like_path
 
-    return _looks_like_path(text) or Path(text).exists()
+    return isinstance(text, str) and (_looks_like_path(text) or Path(text).exists())
 
 
 def load_input(recipe: provenance.Recipe, folder, allow_changed: bool = False):
