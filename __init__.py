@@ -33,6 +33,7 @@ def unregister():
         bpy.app.handlers.depsgraph_update_post.remove(_culling_guard)
     operators.unregister_menus()
     operators.unregister_properties()
+    panels.unregister()
     _unregister_classes()
     if _alias is not None:
         module_alias.uninstall(_alias)

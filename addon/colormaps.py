@@ -135,3 +135,19 @@ def categorical_palette(n, palette="tab10"):
         colors = _lut(qualified, max(n, 2))
     colors = colors[::-1] if reverse else colors
     return colors[np.arange(n) % len(colors)]
+
+
+def swatch(name, size=(64, 16)):
+    """A colormap as a linear-RGBA picture (height, width, 4), left to right, for the UI.
+
+    >>> [round(float(v), 3) for v in swatch("gray", (4, 2))[0, :, 0]]
+    [0.0, 0.091, 0.402, 1.0]
+    """
+    from .colorspace import srgb_to_linear
+
+    w, h = (int(v) for v in size)
+    rgb = srgb_to_linear(get_colormap(name, max(w, 2))[np.linspace(0, max(w, 2) - 1, w)
+                                                          .round().astype(int)])
+    out = np.ones((h, w, 4), np.float32)
+    out[..., :3] = rgb[None, :, :]
+    return out

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import bpy
@@ -144,28 +144,39 @@ class Plot:
         return render_job.run(recipe, path, volume=self.volume, check=check)
 
     def reference(self, background=(0.0, 0.0, 0.0), filtered: bool = False, filter_samples=5,
-                  **options) -> np.ndarray:
+                  camera=None, **options) -> np.ndarray:
         """The numpy reference caster's image of the scene as Blender holds it: transfer
         function read back from the material (as Cycles tabulates it) and camera read back
-        from the scene. ``filtered=True`` applies the scene's pixel filter (as the
-        ``publication`` preset sets it) from ``filter_samples``² sub-pixel renders."""
+        from the scene (or ``camera``). ``filtered=True`` applies the scene's pixel filter
+        (as the ``publication`` preset sets it) from ``filter_samples``² sub-pixel renders."""
+        return self.reference_job(background, filtered, filter_samples, camera, **options)()
+
+    def reference_job(self, background=(0.0, 0.0, 0.0), filtered: bool = False,
+                      filter_samples=5, camera=None, **options):
+        """:meth:`reference` as a function of no arguments that uses no Blender data, so
+        it may run in a thread (the UI's Check does so to keep Blender responsive)."""
         from .caster import Raycaster
         from .pixel_filter import filter_offsets
 
-        tf, _, _ = read_material(self.object.data.materials[0])
-        camera = read_camera(self.scene)
+        tf = read_material(self.object.data.materials[0])[0].tabulated()
+        camera = camera or read_camera(self.scene)
         setup = {k: options.pop(k) for k in _CASTER_SETUP if k in options}
         offsets = [(0.0, 0.0, 1.0)]
         if filtered:
             c = self.scene.cycles
             offsets = filter_offsets(c.pixel_filter_type, c.filter_width, filter_samples)
-        image = None
-        with Raycaster(self.volume, tf.tabulated(), clip_planes=self.clip_planes,
-                       clip_box=self.clip_box, **setup) as caster:
-            for dx, dy, weight in offsets:
-                part = caster.render(camera.subpixel(dx, dy), background=background, **options)
-                image = part * weight if image is None else image + part * weight
-        return image
+        volume, planes, box = self.volume, self.clip_planes, self.clip_box
+
+        def job() -> np.ndarray:
+            image = None
+            with Raycaster(volume, tf, clip_planes=planes, clip_box=box, **setup) as caster:
+                for dx, dy, weight in offsets:
+                    part = caster.render(camera.subpixel(dx, dy), background=background,
+                                         **options)
+                    image = part * weight if image is None else image + part * weight
+            return image
+
+        return job
 
     def check(self, background=(0.0, 0.0, 0.0), step_voxels: float = CHECK_STEP, **options):
         """Render the ``check`` preset and the reference caster (``step_voxels`` steps, no
@@ -174,22 +185,45 @@ class Plot:
         return self.check_images(background, step_voxels, **options)[0]
 
     def check_images(self, background=(0.0, 0.0, 0.0), step_voxels: float = CHECK_STEP,
-                     **options):
-        """(comparison, Cycles image, reference image) of :meth:`check`."""
-        from .metrics import compare
+                     max_side: int | None = None, **options):
+        """(comparison, Cycles image, reference image) of :meth:`check`; ``max_side``
+        scales both images down to that longest side."""
+        cycles, camera = self.check_render(background, max_side)
+        reference = self.reference_job(background, camera=camera,
+                                       **self.check_options(step_voxels, options))()
+        return compare_check(cycles, reference, background), cycles, reference
 
+    def check_render(self, background=(0.0, 0.0, 0.0), max_side: int | None = None):
+        """The Cycles half of a check: (image, the camera the reference must use)."""
         if self.mode != "emission":
             raise SceneError(
                 f"{self.object.name!r} is a mode={self.mode!r} plot (light scattered by the "
                 "volume, path traced by Cycles); the reference caster computes the "
                 "emission-absorption integral only, so there is nothing exact to compare. "
                 "Check the same data plotted with mode='emission'")
+        camera = read_camera(self.scene)
+        w, h = camera.resolution
+        if max_side and max(w, h) > max_side:
+            s = max_side / max(w, h)
+            camera = replace(camera, resolution=(max(1, round(w * s)), max(1, round(h * s))))
+        image = self.render("check", background=background,
+                            resolution=tuple(camera.resolution)).rgba
+        return image, camera
+
+    def check_options(self, step_voxels: float = CHECK_STEP, options=None) -> dict:
+        """The reference caster's options of a check: ``step_voxels`` steps, no early
+        termination unless ``options`` say otherwise."""
+        options = dict(options or {})
         options.setdefault("step", step_voxels * min(self.volume.spacing))
         options.setdefault("early_termination", 1.0)
-        cycles = self.render("check", background=background).rgba
-        reference = self.reference(background=background, **options)
-        return (compare(cycles, reference, ignore_alpha=background != "transparent"), cycles,
-                reference)
+        return options
+
+
+def compare_check(cycles, reference, background):
+    """A check's comparison: RGB, plus alpha when the background is transparent."""
+    from .metrics import compare
+
+    return compare(cycles, reference, ignore_alpha=background != "transparent")
 
 
 def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "viridis",

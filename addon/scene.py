@@ -342,7 +342,7 @@ def _scene_object(scene, name: str):
     name when another object has it), or None. The user's own objects, and those of other
     scenes, are never touched: a plot beside them gets a new object."""
     return next((o for o in scene.objects if o.type == "VOLUME" and PROP_KEY in o
-                 and _plot_info(o).get("name", o.name) == name), None)
+                 and plot_info(o).get("name", o.name) == name), None)
 
 
 def _scene_role(scene, role: str):
@@ -353,10 +353,10 @@ def _scene_role(scene, role: str):
 def grid_path(obj) -> Path:
     """The full grid file of a volplot volume object, as an absolute path (a saved .blend
     records it relative to itself, see volplot.blend_save)."""
-    return Path(bpy.path.abspath(_plot_info(obj)["file"]))
+    return Path(bpy.path.abspath(plot_info(obj)["file"]))
 
 
-def _plot_info(obj) -> dict:
+def plot_info(obj) -> dict:
     """What add_to_scene recorded on a volume object ({} for other objects)."""
     raw = obj.get(PROP_KEY) if obj.type == "VOLUME" else None
     return json.loads(raw) if raw else {}
@@ -383,7 +383,7 @@ def refresh_culling(obj, recull: bool = True) -> bool:
     After an edit that shows culled values, Cycles reads the full grid again, or (with
     ``recull``) a grid culled for the edited TF. Returns whether the grid file changed.
     """
-    meta = _plot_info(obj)
+    meta = plot_info(obj)
     culled = culling.interval_from_json(meta.get("culled"))
     if culled is None or not len(obj.data.materials):
         return False
@@ -405,7 +405,7 @@ def refresh_culling(obj, recull: bool = True) -> bool:
 def warn_visible_background(obj) -> None:
     """Warn when an edited material shows the grid background but has no domain clip:
     Cycles then renders a skin of it up to a leaf (8 voxels) beyond the array."""
-    meta = _plot_info(obj)
+    meta = plot_info(obj)
     if "background" not in meta or not len(obj.data.materials):
         return
     mat = obj.data.materials[0]

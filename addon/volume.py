@@ -53,6 +53,7 @@ class Volume:
     provenance: dict = field(default_factory=dict)
     fields: dict[str, np.ndarray] = field(default_factory=dict)
     background: float = 0.0
+    labels: bool = False  # integer classes (a lazily read label array keeps its own dtype)
 
     # ----------------------------------------------------------------- constructors
     @classmethod
@@ -115,11 +116,11 @@ class Volume:
                     else arr.astype(target, copy=False))
             data = np.ascontiguousarray(data)
         report.finish(shape, nan, prov)
-        if lazy and report.bad:
-            raise VolumeError(
-                f"{report.bad} NaN/Inf values in a lazily read {type(a).__name__}; replacing "
-                "them needs the data in memory: load it (np.asarray(a)) and pass nan=..."
-            )
+        if lazy and report.bad:  # replacing values needs a copy: read it into memory
+            data = np.empty(shape, target)
+            for i0, slab in _slabs(a, shape):
+                data[i0:i0 + len(slab)] = _convert(slab, target, nan_value)
+            prov["lazy"] = f"{prov['lazy']} (read into memory to replace NaN/Inf)"
         vmin, vmax = report.range(nan_value)
         return cls(
             data=data,
@@ -130,6 +131,7 @@ class Volume:
             value_range=(vmin, vmax),
             provenance=prov,
             background=background,
+            labels=bool(labels),
         )
 
     @classmethod
@@ -189,7 +191,7 @@ class Volume:
     @property
     def is_labels(self) -> bool:
         """True for integer class volumes (kept as an int32 grid)."""
-        return np.dtype(self.data.dtype) == np.int32
+        return self.labels or np.dtype(self.data.dtype) == np.int32
 
     @property
     def bounds(self) -> np.ndarray:
@@ -225,6 +227,24 @@ class Volume:
         target = np.int32 if self.is_labels else np.float32
         for i0, block in _slabs(self.data, self.shape, slab_bytes or SLAB_BYTES):
             yield i0, np.require(block, target, ["C", "W"])
+
+    def downsampled(self, factor: int) -> Volume:
+        """Every ``factor``-th voxel along each axis (a preview of a large grid): the same
+        world box, ``factor`` × the spacing, label values kept exactly.
+
+        >>> Volume.from_array(np.ones((9, 9, 5))).downsampled(2).shape
+        (5, 5, 3)
+        """
+        k = int(factor)
+        if k < 1:
+            raise VolumeError(f"downsample factor must be a whole number ≥ 1, got {factor}")
+        if k == 1:
+            return self
+        prov = {**self.provenance, "downsampled": k}
+        return Volume.from_array(self.array()[::k, ::k, ::k],
+                                 spacing=tuple(s * k for s in self.spacing), origin=self.origin,
+                                 name=self.name, units=self.units, labels=self.is_labels,
+                                 provenance=prov, background=self.background)
 
     def with_gradient_magnitude(self, name: str = "gradient_magnitude") -> Volume:
         """Add |∇f| by central differences in world units (one-sided at the faces)."""

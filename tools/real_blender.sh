@@ -20,7 +20,8 @@ if [ ! -x "$root/usr/bin/blender" ]; then
   debootstrap --variant=minbase "$suite" "$root" http://deb.debian.org/debian >/dev/null
   chroot "$root" apt-get -o Acquire::Check-Valid-Until=false update -qq
   DEBIAN_FRONTEND=noninteractive chroot "$root" apt-get install "${apt_opts[@]}" \
-    blender python3-openvdb python3-numpy python3-pytest python3-pil >/dev/null
+    blender python3-openvdb python3-numpy python3-pytest python3-pil \
+    xvfb x11-apps imagemagick >/dev/null  # the last three for tools/gui_session.sh
 fi
 work=$root/opt/volplot
 rm -rf "$work" && mkdir -p "$work/site" "$work/repo"

@@ -47,10 +47,43 @@ def load(path, **options) -> Volume | list[Volume]:
     file is returned in that order.
     """
     if _is_pattern(path):
-        return [v for p in _matches(path) for v in _reader(p).load(p, **options)]
+        return [v for p in _matches(path) for v in _load_one(p, options)]
     path = Path(path)
-    vols = _reader(path).load(path, **options)
+    vols = _load_one(path, options)
     return vols[0] if len(vols) == 1 else vols
+
+
+def _load_one(path: Path, options: dict) -> list:
+    """One file's Volumes; every error names the file."""
+    try:
+        return _reader(path).load(path, **options)
+    except ReaderError as exc:
+        if str(path) in str(exc):
+            raise
+        raise ReaderError(f"{path}: {exc}") from None
+
+
+#: The library each reader module needs (beyond numpy and Blender's OpenVDB).
+NEEDS = {"vtk": "pyvista", "nifti": "nibabel", "dicom": "pydicom", "tiff": "tifffile",
+         "nrrd": "nrrd", "mrc": "mrcfile", "hdf5": "h5py", "zarr": "zarr"}
+
+
+def readable() -> tuple[tuple[str, ...], dict[str, str]]:
+    """(the suffixes this Python can read, {suffix: why not} for the others): a reader
+    whose library is not installed cannot read its files."""
+    from importlib.util import find_spec
+
+    from ._common import LIBRARIES
+
+    ok, missing = [], {}
+    for suffix, module in _FAMILIES.items():
+        lib = NEEDS.get(module)
+        if lib is None or find_spec(lib) is not None:
+            ok.append(suffix)
+        else:
+            pip, version = LIBRARIES[lib]
+            missing[suffix] = f"needs {pip} ({pip}=={version}), which this Python lacks"
+    return tuple(ok), missing
 
 
 def info(path, **options) -> dict:
@@ -109,4 +142,4 @@ def _is_dicom(path: Path) -> bool:
         return f.read(132)[128:] == b"DICM"
 
 
-__all__ = ["SUFFIXES", "family", "info", "load"]
+__all__ = ["SUFFIXES", "family", "info", "load", "readable"]

@@ -28,6 +28,7 @@ facts["scene_settings"] = hasattr(bpy.context.scene, "volplot")
 bpy.context.scene.render.resolution_x = bpy.context.scene.render.resolution_y = 24
 settings = bpy.context.scene.volplot
 settings.resolution, settings.opacity_from, settings.cmap = 24, 60.0, "magma"
+settings.opacity = "linear"  # culls exactly (the ramp fit of t³ is not exactly 0)
 facts["add_expression"] = list(bpy.ops.volplot.add_expression())
 obj = bpy.data.objects.get("density")
 tf = volplot.scene.read_material(obj.data.materials[0])[0] if obj else None

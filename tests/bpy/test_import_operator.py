@@ -46,7 +46,7 @@ def _objects(bpy) -> list[str]:
 
 def _menu_entries(bpy) -> list[str]:
     funcs = getattr(bpy.types.TOPBAR_MT_file_import.draw, "_draw_funcs", [])
-    return [f.__name__ for f in funcs if f.__module__.endswith("volplot.operators")]
+    return [f.__name__ for f in funcs if f.__module__.endswith("volplot.operators.importing")]
 
 
 def _import(bpy, path: Path, **props) -> dict:

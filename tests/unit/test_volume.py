@@ -152,3 +152,25 @@ def test_non_finite_found_in_any_chunk_of_a_large_array(bad):
         Volume.from_array(a)
     a[-1, -1, -1] = 0.5
     assert Volume.from_array(a).value_range == (float(a.min()), float(a.max()))
+
+
+def test_downsampled_keeps_the_box_and_labels(tmp_path):
+    a = np.arange(9 * 7 * 5).reshape(9, 7, 5) % 3
+    v = Volume.from_array(a, spacing=(1.0, 2.0, 3.0), origin=(1, 1, 1), labels=True)
+    d = v.downsampled(2)
+    assert d.shape == (5, 4, 3) and d.spacing == (2.0, 4.0, 6.0) and d.is_labels
+    assert np.array_equal(d.array(), a[::2, ::2, ::2]) and d.origin == v.origin
+    assert v.downsampled(1) is v
+    with pytest.raises(VolumeError, match="whole number"):
+        v.downsampled(0)
+
+
+def test_lazy_arrays_keep_labels_and_replace_nan_when_asked(tmp_path):
+    np.save(tmp_path / "lab.npy", (np.arange(64).reshape(4, 4, 4) % 5).astype(np.int16))
+    lab = Volume.from_array(np.load(tmp_path / "lab.npy", mmap_mode="r"), labels=True)
+    assert lab.is_labels and lab.array().dtype == np.int32
+    a = np.ones((4, 4, 4), np.float32)
+    a[1, 2, 3] = np.nan
+    np.save(tmp_path / "nan.npy", a)
+    v = Volume.from_array(np.load(tmp_path / "nan.npy", mmap_mode="r"), nan=0.0)
+    assert v.array()[1, 2, 3] == 0.0 and v.array().sum() == 63

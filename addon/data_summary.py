@@ -1,0 +1,92 @@
+"""What the transfer-function panel needs to know about a volume's values, kept small
+enough to store on the object (JSON) so the panel never rereads the grid.
+
+Statistics are over the *non-background* finite voxels (those not equal to the grid's
+background value, e.g. the zeros around a skull-stripped brain), subsampled evenly to at
+most :data:`MAX_SAMPLES` voxels for large grids.
+
+>>> import numpy as np
+>>> from volplot import Volume
+>>> a = np.zeros((8, 8, 8), np.float32); a[2:6, 2:6, 2:6] = np.arange(64).reshape(4, 4, 4)
+>>> s = summarize(Volume.from_array(a))
+>>> s["min"], s["max"], len(s["percentiles"]), sum(s["counts"])
+(0.0, 63.0, 101, 63)
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from .errors import VolplotError
+
+#: Voxels the percentiles and histogram are computed from, at most.
+MAX_SAMPLES = 4_000_000
+#: Histogram bins over [min, max].
+BINS = 128
+#: Percentile table (0 … 100 %) kept for "robust" ranges and "transparent below p%".
+PERCENTILES = np.linspace(0.0, 100.0, 101)
+#: The robust range, in percentiles.
+ROBUST = (1.0, 99.0)
+
+
+def _sample(a: np.ndarray) -> np.ndarray:
+    flat = a.reshape(-1)
+    step = max(1, -(-flat.size // MAX_SAMPLES))
+    return flat[::step]
+
+
+def summarize(volume) -> dict:
+    """min/max of the whole grid, the background value, and percentiles, histogram counts
+    (:data:`BINS` bins over [min, max]) and label classes of the non-background values."""
+    values = _sample(volume.array())
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        raise VolplotError(f"{volume.name!r} has no finite values to plot")
+    shown = values[values != volume.background]
+    if shown.size == 0:
+        shown = values
+    lo, hi = float(values.min()), float(values.max())
+    counts, _ = np.histogram(shown, BINS, (lo, hi if hi > lo else lo + 1.0))
+    out = {
+        "min": lo, "max": hi, "background": float(volume.background),
+        "percentiles": [float(v) for v in np.percentile(shown, PERCENTILES)],
+        "counts": [int(c) for c in counts],
+        "bounds": np.asarray(volume.bounds, float).tolist(),
+        "units": volume.units, "labels": None,
+    }
+    if volume.is_labels:
+        out["labels"] = [int(v) for v in np.unique(values)]
+    return out
+
+
+def percentile(summary: dict, p: float) -> float:
+    """The ``p``-th percentile (0 … 100) of the non-background values, interpolated in the
+    stored table."""
+    if not 0.0 <= p <= 100.0:
+        raise VolplotError(f"a percentile must be within 0 … 100, got {p}")
+    return float(np.interp(p, PERCENTILES, summary["percentiles"]))
+
+
+def robust_range(summary: dict) -> tuple[float, float]:
+    """The 1st … 99th percentile of the non-background values (the full range when those
+    coincide)."""
+    lo, hi = (percentile(summary, p) for p in ROBUST)
+    return (lo, hi) if hi > lo else full_range(summary)
+
+
+def full_range(summary: dict) -> tuple[float, float]:
+    """The grid's min … max (widened by one when the data is constant)."""
+    lo, hi = summary["min"], summary["max"]
+    return (lo, hi) if hi > lo else (lo, lo + 1.0)
+
+
+def dumps(summary: dict) -> str:
+    """The summary as the JSON text stored on an object."""
+    return json.dumps(summary, separators=(",", ":"))
+
+
+def loads(text: str) -> dict:
+    """A summary back from :func:`dumps`."""
+    return json.loads(text)

@@ -1,0 +1,68 @@
+"""Long work without freezing Blender: a modal operator runs the part that needs no
+Blender data in a thread, shows its progress in the status bar and the window's progress
+cursor, and can be cancelled with Esc, after which nothing has changed."""
+
+import threading
+import time
+
+import bpy
+
+from .common import guarded
+
+
+class BackgroundTask:
+    """Mixin for an Operator: :meth:`start` runs ``work()`` (no bpy inside) in a thread,
+    then ``finish(context, result)`` on Blender's main thread. Without a window (scripts,
+    ``blender -b``) the work runs at once."""
+
+    label = "Working"
+
+    def start(self, context, work, finish):
+        self._work, self._finish = work, finish
+        if context.window is None or bpy.app.background:
+            result = guarded(self, work)
+            return result if isinstance(result, set) else guarded(self, finish, context,
+                                                                   result)
+        self._result = self._error = None
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+        self._t0 = time.monotonic()
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.25, window=context.window)
+        wm.modal_handler_add(self)
+        wm.progress_begin(0, 100)
+        return {"RUNNING_MODAL"}
+
+    def _run(self):
+        try:
+            self._result = self._work()
+        except BaseException as exc:  # reported on the main thread
+            self._error = exc
+
+    def modal(self, context, event):
+        if event.type == "ESC":
+            self._end(context)
+            self.report({"WARNING"}, f"{self.label} cancelled; nothing was changed")
+            return {"CANCELLED"}
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        if self._thread.is_alive():
+            elapsed = time.monotonic() - self._t0
+            context.window_manager.progress_update(int(elapsed * 4) % 100)
+            context.workspace.status_text_set(
+                f"volplot: {self.label}… {elapsed:.0f} s  (Esc to cancel)")
+            return {"PASS_THROUGH"}
+        self._end(context)
+        if self._error is not None:
+            return guarded(self, _raise, self._error)
+        return guarded(self, self._finish, context, self._result)
+
+    def _end(self, context):
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        context.workspace.status_text_set(None)
+
+
+def _raise(exc):
+    raise exc

@@ -1,0 +1,106 @@
+"""volplot in Blender 4.3's GUI: a real window on Xvfb (Mesa's software OpenGL) in the
+Debian root of tools/real_blender.sh, driven by tests/gui_session.py through
+tools/gui_session.sh (root needed). The screenshots are X-level captures; copies are kept in
+out/gui/ for a person to look at."""
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+ROOT = Path(__file__).resolve().parents[2]
+KEEP = ROOT / "out" / "gui"
+#: The sidebar's panel (labels, fields, buttons) against the viewport it is drawn over:
+#: the volplot panel's top measured 33-35 grey levels of standard deviation, bare viewport
+#: (grid, overlay text) 6-18.
+SIDEBAR_MIN_STD = 25.0
+#: Pixels off the viewport's background (its most common colour) by more than 10/255: an
+#: empty viewport has about 2 % (grid, axes, gizmo, overlay text), the imported brain 27 %.
+VOLUME_MIN_FRACTION = 0.05
+PANEL_ROWS = 260  # the sidebar's top, where the volplot panel is
+
+
+@pytest.fixture(scope="module")
+def session(tmp_path_factory):
+    out = tmp_path_factory.mktemp("gui")
+    proc = subprocess.run([str(ROOT / "tools" / "gui_session.sh"), "trixie", str(out)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=1200)
+    if out.is_dir():
+        shutil.rmtree(KEEP, ignore_errors=True)
+        shutil.copytree(out, KEEP)
+    tail = proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert proc.returncode == 0, tail
+    facts = json.loads((out / "facts.json").read_text())
+    return out, facts
+
+
+def _image(out: Path, shot: dict) -> np.ndarray:
+    return np.asarray(Image.open(out / shot["file"]).convert("RGB")).astype(np.int16)
+
+
+def _crop(image: np.ndarray, box) -> np.ndarray:
+    x, y, w, h = box
+    return image[y:y + h, x:x + w]
+
+
+def _off_background(pixels: np.ndarray) -> float:
+    """The fraction of pixels off the most common colour by more than 10/255."""
+    colours, counts = np.unique(pixels.reshape(-1, 3), axis=0, return_counts=True)
+    background = colours[counts.argmax()]
+    return float(np.mean(np.abs(pixels - background).max(-1) > 10))
+
+
+def test_session_ran_every_step_without_errors(session):
+    _, facts = session
+    assert facts["errors"] == [], "\n".join(facts["errors"])
+    assert facts["steps"] == ["setup", "write_nifti", "import", "sidebar", "rendered",
+                              "magma"], facts
+    assert facts["blender"].startswith("4.3"), facts["blender"]
+    assert facts["window"]["width"] == 1600 and facts["window"]["height"] == 1000
+    assert any(m.endswith(".volplot") for m in facts["addons"]), facts["addons"]
+
+
+def test_import_operator_finishes_with_the_volume_active(session):
+    _, facts = session
+    assert facts["import"]["result"] == "FINISHED", facts["import"]
+    assert any(o["type"] == "VOLUME" for o in facts["new_objects"]), facts["new_objects"]
+    assert facts["active_object"] is not None and facts["active_object"]["type"] == "VOLUME", \
+        f"after File > Import the active object is {facts['active_object']}"
+
+
+def test_sidebar_shows_the_volplot_tab(session):
+    out, facts = session
+    assert facts["sidebar"]["category"] == "volplot", facts["sidebar"]
+    for name, shot in facts["shots"].items():
+        assert shot["sidebar_tab"] == "volplot", (name, shot)
+        x, y, w, h = shot["boxes"]["view3d_ui"]
+        panel = _crop(_image(out, shot), (x, y, w, min(h, PANEL_ROWS)))
+        assert panel.std() > SIDEBAR_MIN_STD, f"{name}: the sidebar looks blank ({panel.std()})"
+
+
+def test_rendered_viewport_shows_the_volume(session):
+    out, facts = session
+    assert "01_imported" in facts["shots"], facts["shots"].keys()
+    for name in ("01_imported", "02_magma"):  # once the viewport had settled
+        if name not in facts["shots"]:
+            continue
+        shot = facts["shots"][name]
+        assert shot["shading"] == "RENDERED" and facts["waits"][name]["settled"], \
+            (shot, facts["waits"])
+        seen = _off_background(_crop(_image(out, shot), shot["boxes"]["view3d_visible"]))
+        assert seen > VOLUME_MIN_FRACTION, f"{name}: {seen:.1%} of the viewport off background"
+
+
+def test_object_colormap_recolours_the_viewport(session):
+    out, facts = session
+    if "no obj.volplot" in facts["notes"]:
+        pytest.skip("the volume object has no volplot settings (Object.volplot.cmap) yet")
+    assert "02_magma" in facts["shots"], facts
+    assert facts["cmap_after"] == "magma", facts
+    assert facts["waits"]["02_magma"]["settled"], facts["waits"]
+    # magma's purples and oranges against viridis's blue-greens: much of the volume changes
+    assert facts["magma_changed_pixels"] > 0.05, facts["magma_changed_pixels"]
