@@ -62,7 +62,7 @@ class VOLPLOT_OT_check_render(bpy.types.Operator, BackgroundTask):
                    "size": list(cycles.shape[1::-1]), "gain": GAIN}
         obj[CHECK_KEY] = json.dumps(numbers)
         image = _image(f"volplot check: {obj.name}", side_by_side(cycles, reference))
-        _open_image_editor(context, image)
+        _show_later(context, image.name)
         level = "INFO" if c.rmse <= 1e-3 else "WARNING"
         self.report({level}, f"Cycles vs reference caster: RMSE {c.rmse:.2e}, PSNR "
                              f"{c.psnr:.1f} dB, max error {c.max_abs:.2e} (image "
@@ -83,18 +83,33 @@ def _image(name: str, rgba: np.ndarray):
     return image
 
 
-def _open_image_editor(context, image) -> None:
-    """Show ``image`` in an image editor: one of the screen's, else a new window."""
+def _show_later(context, name: str) -> None:
+    """Show image ``name`` in an image editor once the operator has ended (a window opened
+    while a modal operator runs would keep the operator's handler)."""
     if context.window is None or bpy.app.background:
         return
-    for window in context.window_manager.windows:
+    window = context.window
+
+    def show():
+        image = bpy.data.images.get(name)
+        if image is not None and window in bpy.context.window_manager.windows[:]:
+            with bpy.context.temp_override(window=window):
+                _open_image_editor(image)
+
+    bpy.app.timers.register(show, first_interval=0.05)
+
+
+def _open_image_editor(image) -> None:
+    """Show ``image`` in an image editor: one of the screen's, else a new window."""
+    wm = bpy.context.window_manager
+    for window in wm.windows:
         for area in window.screen.areas:
             if area.type == "IMAGE_EDITOR":
                 area.spaces.active.image = image
                 return
-    before = set(context.window_manager.windows)
+    before = set(wm.windows)
     bpy.ops.wm.window_new()
-    new = [w for w in context.window_manager.windows if w not in before]
+    new = [w for w in wm.windows if w not in before]
     if not new:
         return
     area = max(new[0].screen.areas, key=lambda a: a.width * a.height)

@@ -10,6 +10,20 @@ import bpy
 from .common import guarded
 
 
+class _Job:
+    """The thread's side: the work, and its result or error (the operator may be freed
+    while the thread runs, after Esc; the thread then only fills this object)."""
+
+    def __init__(self, work):
+        self.work, self.result, self.error = work, None, None
+
+    def __call__(self):
+        try:
+            self.result = self.work()
+        except BaseException as exc:  # reported on the main thread
+            self.error = exc
+
+
 class BackgroundTask:
     """Mixin for an Operator: :meth:`start` runs ``work()`` (no bpy inside) in a thread,
     then ``finish(context, result)`` on Blender's main thread. Without a window (scripts,
@@ -18,13 +32,13 @@ class BackgroundTask:
     label = "Working"
 
     def start(self, context, work, finish):
-        self._work, self._finish = work, finish
         if context.window is None or bpy.app.background:
             result = guarded(self, work)
             return result if isinstance(result, set) else guarded(self, finish, context,
                                                                    result)
-        self._result = self._error = None
-        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._finish = finish
+        self._job = _Job(work)
+        self._thread = threading.Thread(target=self._job, daemon=True)
         self._thread.start()
         self._t0 = time.monotonic()
         wm = context.window_manager
@@ -32,12 +46,6 @@ class BackgroundTask:
         wm.modal_handler_add(self)
         wm.progress_begin(0, 100)
         return {"RUNNING_MODAL"}
-
-    def _run(self):
-        try:
-            self._result = self._work()
-        except BaseException as exc:  # reported on the main thread
-            self._error = exc
 
     def modal(self, context, event):
         if event.type == "ESC":
@@ -53,9 +61,9 @@ class BackgroundTask:
                 f"volplot: {self.label}… {elapsed:.0f} s  (Esc to cancel)")
             return {"PASS_THROUGH"}
         self._end(context)
-        if self._error is not None:
-            return guarded(self, _raise, self._error)
-        return guarded(self, self._finish, context, self._result)
+        if self._job.error is not None:
+            return guarded(self, _raise, self._job.error)
+        return guarded(self, self._finish, context, self._job.result)
 
     def _end(self, context):
         wm = context.window_manager

@@ -47,7 +47,6 @@ class VOLPLOT_PT_clipping(_OnPlot, bpy.types.Panel):
 
     bl_idname = "VOLPLOT_PT_clipping"
     bl_label = "Clipping"
-    bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
         drawing.clipping(self.layout, context.active_object)

@@ -67,8 +67,9 @@ def transfer_function(layout, obj, context):
         row = layout.row(align=True)  # inline labels: "Min 0.0" "Max 1.0"
         row.prop(s, "vmin")
         row.prop(s, "vmax")
-        row.operator("volplot.set_range", text="Robust").which = "robust"
-        row.operator("volplot.set_range", text="Full").which = "full"
+        row = layout.row(align=True)
+        row.operator("volplot.set_range", text="Robust range").which = "robust"
+        row.operator("volplot.set_range", text="Full range").which = "full"
         col = _split(layout.column())
         col.prop(s, "scale")
         if s.scale == "symlog":

@@ -53,12 +53,14 @@ def read_xwd(raw: bytes) -> np.ndarray:
     header_size, pixmap_format, width, height = h[0], h[2], h[4], h[5]
     byte_order, bits_per_pixel, bytes_per_line = h[7], h[11], h[12]
     masks, ncolors = h[14:17], h[19]
-    if pixmap_format != 2 or bits_per_pixel != 32:
+    if pixmap_format != 2 or bits_per_pixel not in (24, 32):
         raise ValueError(f"xwd: format {pixmap_format}, {bits_per_pixel} bits per pixel")
     offset = int(header_size + 12 * ncolors)
     rows = np.frombuffer(raw, np.uint8, count=int(height * bytes_per_line), offset=offset)
-    words = rows.reshape(height, bytes_per_line)[:, :width * 4].copy().view(
-        "<u4" if byte_order == 0 else ">u4").reshape(height, width)
+    size = int(bits_per_pixel) // 8
+    px = rows.reshape(height, bytes_per_line)[:, :width * size].reshape(height, width, size)
+    order = range(size) if byte_order == 0 else range(size - 1, -1, -1)
+    words = sum(px[..., i].astype(np.uint32) << (8 * k) for k, i in enumerate(order))
     channels = []
     for mask in masks:
         shift = (int(mask) & -int(mask)).bit_length() - 1
@@ -366,6 +368,11 @@ def step_clip():
     yield from _settle_shot("04_clipped", "threshold", "clipped")
 
 
+def _running(idname: str) -> bool:
+    return any(op.bl_idname == idname for w in bpy.context.window_manager.windows
+               for op in w.modal_operators)
+
+
 def _wait_modal(idname: str, timeout: float, on_tick=None):
     t0 = time.monotonic()
     ticks = 0
@@ -374,9 +381,33 @@ def _wait_modal(idname: str, timeout: float, on_tick=None):
         ticks += 1  # this timer runs on Blender's main thread: Blender is responsive
         if on_tick is not None:
             on_tick(ticks)
-        if not any(op.bl_idname == idname for op in window().modal_operators):
+        if not _running(idname):
             return ticks, round(time.monotonic() - t0, 1)
+    facts["notes"].append(f"{idname} still modal after {timeout} s: " + ", ".join(
+        op.bl_idname for w in bpy.context.window_manager.windows for op in w.modal_operators))
     return ticks, None
+
+
+def step_undo():
+    """Ctrl+Z after a colormap change brings back the colormap and its material."""
+    obj = state["volume"]
+    name = obj.name
+    s = obj.volplot_settings
+    ramp = "volplot.color_ramp"
+    top = lambda: [round(c, 4) for c in obj.data.materials[0].node_tree.nodes[ramp]  # noqa: E731
+                   .color_ramp.elements[-1].color[:3]]
+    before = (s.cmap, top())
+    bpy.ops.ed.undo_push(message="before gray")
+    s.cmap = "gray"
+    bpy.ops.ed.undo_push(message="gray")
+    changed = (s.cmap, top())
+    yield 0.5
+    with override():
+        bpy.ops.ed.undo()
+    yield 1.0
+    obj = state["volume"] = bpy.data.objects[name]  # undo replaces the data-blocks
+    s = obj.volplot_settings
+    facts["undo"] = {"before": before, "changed": changed, "after": (s.cmap, top())}
 
 
 def step_check_cancel():
@@ -384,11 +415,11 @@ def step_check_cancel():
     obj = state["volume"]
     before = (sorted(o.name for o in bpy.data.objects), sorted(i.name for i in bpy.data.images),
               "volplot_check" in obj)
-    with override():
-        returned = sorted(bpy.ops.volplot.check_render())
+    with override():  # larger images: the reference takes long enough to be cancelled
+        returned = sorted(bpy.ops.volplot.check_render(max_side=640))
 
     def esc(ticks):
-        if ticks == 4:
+        if ticks == 2:
             window().event_simulate(type="ESC", value="PRESS")
 
     ticks, seconds = yield from _wait_modal("VOLPLOT_OT_check_render", 120, esc)
@@ -408,10 +439,10 @@ def step_check():
     shots = {}
 
     def midway(ticks):
-        if ticks == 8 and "mid" not in shots:
+        if ticks == 1 and "mid" not in shots:
             shots["mid"] = shot("05_checking")  # the status bar's progress
 
-    ticks, seconds = yield from _wait_modal("VOLPLOT_OT_check_render", 300, midway)
+    ticks, seconds = yield from _wait_modal("VOLPLOT_OT_check_render", 240, midway)
     yield 2.0  # the new window draws
     facts["check"] = {"returned": returned, "ticks": ticks, "seconds": seconds,
                       "numbers": json.loads(obj.get("volplot_check", "null")),
@@ -446,7 +477,8 @@ def step_export():
 STEPS = [("setup", step_setup), ("write_nifti", step_write_nifti), ("import", step_import),
          ("sidebar", step_sidebar), ("rendered", step_rendered), ("magma", step_magma),
          ("threshold", step_threshold), ("clip", step_clip),
-         ("check_cancel", step_check_cancel), ("check", step_check), ("export", step_export)]
+         ("undo", step_undo), ("check_cancel", step_check_cancel), ("check", step_check),
+         ("export", step_export)]
 
 
 # ------------------------------------------------------------------ the driver

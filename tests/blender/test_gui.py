@@ -58,7 +58,8 @@ def test_session_ran_every_step_without_errors(session):
     _, facts = session
     assert facts["errors"] == [], "\n".join(facts["errors"])
     assert facts["steps"] == ["setup", "write_nifti", "import", "sidebar", "rendered",
-                              "magma"], facts
+                              "magma", "threshold", "clip", "undo", "check_cancel",
+                              "check", "export"], facts
     assert facts["blender"].startswith("4.3"), facts["blender"]
     assert facts["window"]["width"] == 1600 and facts["window"]["height"] == 1000
     assert any(m.endswith(".volplot") for m in facts["addons"]), facts["addons"]
@@ -76,6 +77,8 @@ def test_sidebar_shows_the_volplot_tab(session):
     out, facts = session
     assert facts["sidebar"]["category"] == "volplot", facts["sidebar"]
     for name, shot in facts["shots"].items():
+        if name.startswith(("05", "06")):  # the check's image window covers the main one
+            continue
         assert shot["sidebar_tab"] == "volplot", (name, shot)
         x, y, w, h = shot["boxes"]["view3d_ui"]
         panel = _crop(_image(out, shot), (x, y, w, min(h, PANEL_ROWS)))
@@ -95,12 +98,55 @@ def test_rendered_viewport_shows_the_volume(session):
         assert seen > VOLUME_MIN_FRACTION, f"{name}: {seen:.1%} of the viewport off background"
 
 
+def test_the_import_alone_shows_the_volume_rendered_through_its_camera(session):
+    _, facts = session
+    assert facts["viewport_as_imported"] == {"shading": "RENDERED", "view": "CAMERA",
+                                             "engine": "CYCLES", "preview_samples": 4}
+    assert not [n for n in facts["notes"] if n.startswith("the session")], facts["notes"]
+    assert all(o["selected"] == (o["type"] == "VOLUME") for o in facts["new_objects"])
+
+
 def test_object_colormap_recolours_the_viewport(session):
     out, facts = session
-    if "no obj.volplot" in facts["notes"]:
-        pytest.skip("the volume object has no volplot settings (Object.volplot.cmap) yet")
+    assert facts["object_settings"] == "volplot_settings"
     assert "02_magma" in facts["shots"], facts
     assert facts["cmap_after"] == "magma", facts
     assert facts["waits"]["02_magma"]["settled"], facts["waits"]
     # magma's purples and oranges against viridis's blue-greens: much of the volume changes
     assert facts["magma_changed_pixels"] > 0.05, facts["magma_changed_pixels"]
+
+
+def test_threshold_and_clip_box_from_the_panel_change_the_viewport(session):
+    _, facts = session
+    assert facts["threshold_error"] == "" and facts["clip_error"] == ""
+    for name in ("03_threshold", "04_clipped"):
+        assert facts["waits"][name]["settled"], facts["waits"]
+        assert facts["changed_pixels"][name] > 0.02, facts["changed_pixels"]
+
+
+def test_check_runs_without_freezing_cancels_cleanly_and_shows_its_images(session):
+    _, facts = session
+    cancel, check = facts["check_cancel"], facts["check"]
+    assert cancel["returned"] == ["RUNNING_MODAL"] and cancel["seconds"] is not None
+    assert cancel["unchanged"], cancel  # Esc: no image, no numbers, no new objects
+    # the session's own timer ran while the check worked: Blender kept handling events
+    assert check["returned"] == ["RUNNING_MODAL"] and check["ticks"] >= 2, check
+    assert check["seconds"] is not None and check["image"], check
+    assert check["editors"] == ["volplot check: mni_t1"], check
+    assert check["numbers"]["size"] == [256, 144] and check["numbers"]["rmse"] < 0.01, check
+
+
+def test_export_figure_writes_pdf_and_png_with_sidecars(session):
+    out, facts = session
+    for suffix, fact in facts["export"].items():
+        assert fact["returned"] == ["FINISHED"] and fact["bytes"] > 10_000, (suffix, fact)
+        assert fact["sidecar"], (suffix, fact)
+    figure = np.asarray(Image.open(out / "figure.png").convert("RGB"))
+    assert figure.shape[1] > 400 and figure.std() > 10  # a render with its colorbar
+
+
+def test_undo_restores_the_colormap_and_its_material(session):
+    _, facts = session
+    undo = facts["undo"]
+    assert undo["changed"][0] == "gray" and undo["changed"][1] != undo["before"][1], undo
+    assert undo["after"] == undo["before"], undo
