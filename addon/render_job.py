@@ -10,7 +10,7 @@ carry the recipe in a text chunk.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -97,6 +97,25 @@ def _as_figure(output: Path, figure: dict, recipe, extra) -> bool:
     return is_figure(output, figure) or many
 
 
+def panel_camera(camera, image, bounds):
+    """The camera as a figure's overlays need it: at the image's own resolution (a preset
+    may render smaller than the camera was framed for) and, in perspective, aimed at the
+    depth of the data's centre (scale bars hold "at centre"; a camera read back from a
+    scene has its target one unit ahead)."""
+    h, w = image.shape[:2]
+    changes = {}
+    if tuple(camera.resolution) != (w, h):
+        changes["resolution"] = (w, h)
+    if camera.projection != "ORTHO":
+        eye = np.asarray(camera.position, float)
+        ahead = np.asarray(camera.target, float) - eye
+        ahead /= np.linalg.norm(ahead)
+        depth = float(np.dot(np.mean(np.asarray(bounds, float), axis=0) - eye, ahead))
+        if depth > 0:
+            changes["target"] = tuple(eye + depth * ahead)
+    return replace(camera, **changes) if changes else camera
+
+
 def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check: bool):
     """Render one recipe's panels (its camera, or the cameras of ``figure["panels"]`` for
     the first recipe) in a scratch scene; returns ([Panel], seconds, comparison)."""
@@ -124,7 +143,8 @@ def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check
             p.camera = camera
             result = p.render(settings, path=output if bare else None)
             seconds += result.seconds
-            panels.append(Panel(result.rgba, camera, tf, bounds=bounds, units=volume.units,
+            panels.append(Panel(result.rgba, panel_camera(camera, result.rgba, bounds), tf,
+                                bounds=bounds, units=volume.units,
                                 label=own["label"] or volume.name, space=own["space"],
                                 value_units=str(volume.provenance.get("value_units") or ""),
                                 title=titles[k] if k < len(titles) else ""))

@@ -57,6 +57,26 @@ def quiet():
         _quiet -= 1
 
 
+#: Colormaps offered as swatches (the search field finds every other one).
+SWATCHES = ("viridis", "magma", "inferno", "plasma", "cividis", "turbo", "gray", "bone", "hot",
+            "fire", "thermal", "haline", "ice", "deep", "batlow", "Blues", "Greens",
+            "Oranges", "YlGnBu", "coolwarm", "RdBu", "seismic", "Spectral", "twilight")
+_swatch_items: list = []  # Blender needs the enum items kept alive
+
+
+def _cmap_swatches(self, context):
+    from ..panels.previews import swatch_icon
+
+    _swatch_items[:] = [(n, n, f"The {n} colormap", swatch_icon(n, square=True), i)
+                        for i, n in enumerate(SWATCHES)]
+    return _swatch_items
+
+
+def _cmap_picked(self, context):
+    if not _quiet:
+        self.cmap = self.cmap_pick  # the search field's update rebuilds
+
+
 def _cmap_search(self, context, edit_text):
     text = edit_text.lower()
     return [n for n in colormap_names() if text in n.lower()]
@@ -89,10 +109,17 @@ def _tf_changed(self, context):
     """A colormap-side setting changed: the TF is a colormap again."""
     if _quiet:
         return
-    if self.source not in ("colormap",):
-        with quiet():
+    with quiet():
+        if self.source != "colormap":
             self.source = "colormap"
+        _match_swatch(self)
     apply(self.id_data)
+
+
+def _match_swatch(s) -> None:
+    """Show the picker's swatch of the colormap in use, when it has one."""
+    if s.cmap in SWATCHES and s.cmap_pick != s.cmap:
+        s.cmap_pick = s.cmap
 
 
 def as_settings(s) -> tf_settings.TFSettings:
@@ -114,6 +141,7 @@ def fill(obj, settings: tf_settings.TFSettings) -> None:
                      "opacity", "strength", "below", "below_value", "below_percentile",
                      "unit_distance", "preset", "label_alpha"):
             setattr(s, name, getattr(settings, name))
+        _match_swatch(s)
         s.classes.clear()
         for c in settings.classes:
             item = s.classes.add()
@@ -169,6 +197,8 @@ class VolplotObjectSettings(bpy.types.PropertyGroup):
     cmap: StringProperty(name="Colormap", default="viridis", search=_cmap_search,
                          update=_tf_changed,
                          description="Any colormap name (matplotlib, cmocean, colorcet, …)")
+    cmap_pick: EnumProperty(name="Colormaps", items=_cmap_swatches, update=_cmap_picked,
+                            description="Pick a colormap by its swatch")
     reverse: BoolProperty(name="Reverse", update=_tf_changed)
     vmin: FloatProperty(name="Min", update=_tf_changed, precision=4,
                         description="The value at the colormap's bottom")

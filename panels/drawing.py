@@ -63,6 +63,7 @@ def transfer_function(layout, obj, context):
     if s.source in ("colormap", "custom"):
         row = col.row(align=True)
         row.prop(s, "cmap", icon_value=swatch_icon(s.cmap + ("_r" if s.reverse else "")))
+        row.template_icon_view(s, "cmap_pick", show_labels=True, scale=1.0, scale_popup=3.0)
         row.prop(s, "reverse", text="", icon="ARROW_LEFTRIGHT")
         row = layout.row(align=True)  # inline labels: "Min 0.0" "Max 1.0"
         row.prop(s, "vmin")

@@ -50,10 +50,12 @@ def histogram_icon(obj) -> int:
         return 0
 
 
-def swatch_icon(name: str) -> int:
-    """A swatch of colormap ``name`` (0 for an unknown name)."""
+def swatch_icon(name: str, square: bool = False) -> int:
+    """A swatch of colormap ``name``, a strip or (``square``, for the picker's grid) a
+    square (0 for an unknown name)."""
+    size = (SWATCH_SIZE[1] * 2,) * 2 if square else SWATCH_SIZE
     try:
-        return _put(f"cmap:{name}", name, lambda: colormaps.swatch(name, SWATCH_SIZE))
+        return _put(f"cmap:{name}:{size}", name, lambda: colormaps.swatch(name, size))
     except VolplotError:
         return 0
 

@@ -54,7 +54,8 @@ fi
 tests=(tests/bpy/test_fidelity.py tests/bpy/test_guest.py tests/bpy/test_scene.py
        tests/bpy/test_vertical_slice.py tests/bpy/test_framing.py
        tests/bpy/test_placement.py tests/bpy/test_labels.py tests/bpy/test_lit.py
-       tests/bpy/test_outputs.py tests/bpy/test_culled_render.py tests/bpy/test_workers_bpy.py)
+       tests/bpy/test_outputs.py tests/bpy/test_culled_render.py tests/bpy/test_workers_bpy.py
+       tests/bpy/test_ui.py)
 args=$(python3 -c 'import json, sys; print(json.dumps(sys.argv[1:]))' -q -p no:cacheprovider \
        "${tests[@]}" "$@")
 chroot "$root" blender --version 2>/dev/null | head -n 1

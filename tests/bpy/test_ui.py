@@ -153,6 +153,11 @@ def test_every_tf_property_rebuilds_the_material(ext, scene, tmp_path):
     assert (tf.vmin, tf.vmax) == pytest.approx((10.0, 80.0), rel=1e-6)
     assert np.abs(tf.evaluate(v)[0] - want.evaluate(v)[0]).max() < 0.02
     assert np.abs(tf.evaluate(v)[1] - want.evaluate(v)[1]).max() < 2e-3
+    s.cmap_pick = "plasma"  # the swatch picker sets the colormap
+    assert s.cmap == "plasma" and tf_of(ext, obj)[0].evaluate(80.0)[0] == pytest.approx(
+        transfer_function("plasma", 10.0, 80.0).evaluate(80.0)[0], abs=0.02)
+    s.cmap = "magma"
+    assert s.cmap_pick == "magma"  # the picker shows the colormap in use
     s.reverse = True
     assert np.abs(tf_of(ext, obj)[0].evaluate(80.0)[0] - want.evaluate(10.0)[0]).max() < 0.02
     s.strength = 0.25
@@ -389,6 +394,10 @@ class FakeLayout:
     def panel(self, idname, default_closed=False):
         return FakeLayout(self.drawn), FakeLayout(self.drawn)
 
+    def template_icon_view(self, data, name, **kw):
+        assert name in data.bl_rna.properties, (type(data).__name__, name)
+        self.drawn.append(name)
+
     def template_list(self, listtype, list_id, data, prop, active_data, active_prop, **kw):
         assert prop in data.bl_rna.properties and active_prop in data.bl_rna.properties
         self.drawn.append(listtype)
@@ -428,7 +437,8 @@ def test_every_panel_draws_existing_properties_and_operators(ext, scene, tmp_pat
     drawing.look(FakeLayout(drawn), obj, context)
     drawing.check_export(FakeLayout(drawn), obj)
     drawing.new_plot(FakeLayout(drawn), context)
-    for needed in ("cmap", "vmin", "vmax", "opacity", "below_percentile", "unit_distance",
+    for needed in ("cmap", "cmap_pick", "vmin", "vmax", "opacity", "below_percentile",
+                   "unit_distance",
                    "volplot.ct_preset", "volplot.set_range", "VOLPLOT_UL_classes",
                    "use_clip_box", "clip_min", "volplot.remove_clip_plane", "mode",
                    "background", "volplot.check_render", "volplot.export_figure",

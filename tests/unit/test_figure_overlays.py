@@ -290,3 +290,24 @@ def test_a_transparent_figure_keeps_the_renders_alpha(tmp_path):
     assert rgba[row, col, 0] == pytest.approx(straight, abs=1.5)
     corner = rgba[int((1 - ax.y1) * h) + 3, int(ax.x0 * w) + 3]
     assert corner[3] == 0  # transparent render pixels stay transparent
+
+
+def test_panel_camera_matches_the_image_and_the_data_depth():
+    """A camera read back from a scene (target one unit ahead) and rendered smaller than it
+    was framed for still gives the scale bar of the framed camera (issue: the UI's Export
+    Figure drew its bar off the image, at the wrong scale)."""
+    from dataclasses import replace
+
+    from volplot.figure.overlays import pixels_per_unit
+    from volplot.render_job import panel_camera
+
+    bounds = ((-40.0, -40.0, -40.0), (40.0, 40.0, 40.0))
+    framed = Camera.frame(bounds, "iso", projection="PERSP", resolution=(1920, 1080))
+    eye = np.asarray(framed.position)
+    ahead = np.asarray(framed.target) - eye
+    read_back = replace(framed, target=tuple(eye + ahead / np.linalg.norm(ahead)))
+    image = np.zeros((144, 256, 4), np.float32)
+    shown = panel_camera(read_back, image, bounds)
+    assert shown.resolution == (256, 144)
+    assert pixels_per_unit(shown) == pytest.approx(pixels_per_unit(framed) * 256 / 1920,
+                                                   rel=1e-6)
