@@ -275,6 +275,10 @@ def scratch(keep: bool = False):
     (any error, not only volplot's)."""
     window = bpy.context.window
     window_scene = window.scene if window is not None else None
+    views = [(space.region_3d, space.region_3d.view_perspective)
+             for area in (window.screen.areas if window is not None else ())
+             if area.type == "VIEW_3D" for space in area.spaces
+             if space.type == "VIEW_3D" and space.region_3d is not None]
     before = {kind: set(getattr(bpy.data, kind)) for kind in _CREATED}
     failed = True
     try:
@@ -284,6 +288,8 @@ def scratch(keep: bool = False):
         if failed or not keep:
             if window is not None and window.scene != window_scene:
                 window.scene = window_scene
+                for region, perspective in views:  # a view through the scratch scene's
+                    region.view_perspective = perspective  # camera falls back otherwise
             for kind in _CREATED:  # scenes and objects first, then the data they used
                 blocks = getattr(bpy.data, kind)
                 for block in set(blocks) - before[kind]:

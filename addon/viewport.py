@@ -44,6 +44,10 @@ def show(obj, context, exact_colours: bool = False) -> list[str]:
     obj.select_set(True)
     layer.objects.active = obj
     scene = context.scene
+    reach = _reach(obj, scene)
+    if "EEVEE" in scene.render.engine and scene.eevee.volumetric_end < reach:
+        # the user's engine: its volume range must hold the data when they switch back
+        _set(changes, scene.eevee, "volumetric_end", float(2.0 * reach), "EEVEE volume end")
     _set(changes, scene.render, "engine", "CYCLES", "render engine")
     view = preset("preview")
     _set(changes, scene.cycles, "preview_samples", view.samples, "viewport samples")
@@ -53,7 +57,6 @@ def show(obj, context, exact_colours: bool = False) -> list[str]:
     if exact_colours:
         _set(changes, scene.view_settings, "view_transform", "Standard", "view transform")
         _set(changes, scene.view_settings, "look", "None", "look")
-    reach = _reach(obj, scene)
     for area in (context.screen.areas if context.screen else ()):
         if area.type != "VIEW_3D":
             continue

@@ -88,6 +88,8 @@ def shot(name: str) -> np.ndarray:
     _, space, _, _ = view3d()
     facts["shots"][name] = {"file": path.name, "size": [image.shape[1], image.shape[0]],
                             "boxes": boxes(), "shading": space.shading.type,
+                            "view": space.region_3d.view_perspective,
+                            "windows": len(bpy.context.window_manager.windows),
                             "sidebar_tab": sidebar_tab()}
     return image
 
@@ -388,6 +390,57 @@ def _wait_modal(idname: str, timeout: float, on_tick=None):
     return ticks, None
 
 
+def step_import_cancel():
+    """A long import (a 192³ gzipped NIfTI) cancelled with Esc: nothing is added."""
+    import nibabel as nib
+
+    rng = np.random.default_rng(0)
+    big = np.cumsum(rng.normal(size=(192, 192, 192)).astype(np.float32), axis=0)
+    path = WORK / "big_t1.nii.gz"
+    nib.save(nib.Nifti1Image(big, np.eye(4)), path)
+    before = (sorted(o.name for o in bpy.data.objects), bpy.context.scene.render.engine,
+              bpy.context.view_layer.objects.active.name)
+    with override():
+        returned = sorted(bpy.ops.volplot.import_volume(filepath=str(path)))
+
+    def esc(ticks):
+        if ticks == 1:
+            window().event_simulate(type="ESC", value="PRESS")
+
+    ticks, seconds = yield from _wait_modal("VOLPLOT_OT_import_volume", 120, esc)
+    after = (sorted(o.name for o in bpy.data.objects), bpy.context.scene.render.engine,
+             bpy.context.view_layer.objects.active.name)
+    facts["import_cancel"] = {"returned": returned, "seconds": seconds,
+                              "unchanged": before == after}
+
+
+def step_drop():
+    """A file dropped on the 3D view: Blender's FileHandler invokes the import operator with
+    the file; its options pop up (screenshot), Return confirms, the plot is added."""
+    x = np.linspace(-1, 1, 24)
+    blob = np.exp(-6 * (x[:, None, None] ** 2 + x[None, :, None] ** 2
+                        + (x[None, None, :] - 0.3) ** 2)).astype(np.float32)
+    np.save(WORK / "dropped_blob.npy", blob)
+    before = set(o.name for o in bpy.data.objects)
+    with override():
+        returned = sorted(bpy.ops.volplot.import_volume(
+            "INVOKE_DEFAULT", filepath=str(WORK / "dropped_blob.npy"), directory=str(WORK),
+            files=[{"name": "dropped_blob.npy"}]))
+    yield 1.0
+    shot("07_drop_dialog")
+    window().event_simulate(type="RET", value="PRESS")
+    window().event_simulate(type="RET", value="RELEASE")
+    yield 0.5
+    ticks, seconds = yield from _wait_modal("VOLPLOT_OT_import_volume", 60)
+    yield 0.5
+    added = sorted(set(o.name for o in bpy.data.objects) - before)
+    active = bpy.context.view_layer.objects.active
+    facts["drop"] = {"returned": returned, "added": added,
+                     "active": None if active is None else active.name}
+    facts["drop"]["handler"] = bpy.types.FileHandler.bl_rna_get_subclass_py(
+        "VOLPLOT_FH_volume") is not None
+
+
 def step_undo():
     """Ctrl+Z after a colormap change brings back the colormap and its material."""
     obj = state["volume"]
@@ -478,7 +531,7 @@ STEPS = [("setup", step_setup), ("write_nifti", step_write_nifti), ("import", st
          ("sidebar", step_sidebar), ("rendered", step_rendered), ("magma", step_magma),
          ("threshold", step_threshold), ("clip", step_clip),
          ("undo", step_undo), ("check_cancel", step_check_cancel), ("check", step_check),
-         ("export", step_export)]
+         ("export", step_export), ("import_cancel", step_import_cancel), ("drop", step_drop)]
 
 
 # ------------------------------------------------------------------ the driver
@@ -494,6 +547,10 @@ def session():
         except Exception:
             facts["errors"].append(f"{name}: {traceback.format_exc()[-2000:]}")
         facts.setdefault("step_seconds", {})[name] = round(time.monotonic() - t0, 1)
+        try:
+            facts.setdefault("view_after", {})[name] = view3d()[1].region_3d.view_perspective
+        except Exception:  # no 3D view: recorded as such
+            facts["view_after"][name] = None
 
 
 def finish():

@@ -59,7 +59,7 @@ def test_session_ran_every_step_without_errors(session):
     assert facts["errors"] == [], "\n".join(facts["errors"])
     assert facts["steps"] == ["setup", "write_nifti", "import", "sidebar", "rendered",
                               "magma", "threshold", "clip", "undo", "check_cancel",
-                              "check", "export"], facts
+                              "check", "export", "import_cancel", "drop"], facts
     assert facts["blender"].startswith("4.3"), facts["blender"]
     assert facts["window"]["width"] == 1600 and facts["window"]["height"] == 1000
     assert any(m.endswith(".volplot") for m in facts["addons"]), facts["addons"]
@@ -138,6 +138,8 @@ def test_check_runs_without_freezing_cancels_cleanly_and_shows_its_images(sessio
 
 def test_export_figure_writes_pdf_and_png_with_sidecars(session):
     out, facts = session
+    # the figure renders in a scratch scene; the user's view still looks through the camera
+    assert facts["view_after"]["export"] == "CAMERA", facts["view_after"]
     for suffix, fact in facts["export"].items():
         assert fact["returned"] == ["FINISHED"] and fact["bytes"] > 10_000, (suffix, fact)
         assert fact["sidecar"], (suffix, fact)
@@ -150,3 +152,17 @@ def test_undo_restores_the_colormap_and_its_material(session):
     undo = facts["undo"]
     assert undo["changed"][0] == "gray" and undo["changed"][1] != undo["before"][1], undo
     assert undo["after"] == undo["before"], undo
+
+
+def test_a_long_import_cancelled_with_esc_adds_nothing(session):
+    _, facts = session
+    cancel = facts["import_cancel"]
+    assert cancel["returned"] == ["RUNNING_MODAL"] and cancel["seconds"] is not None, cancel
+    assert cancel["unchanged"], cancel
+
+
+def test_a_dropped_file_is_imported_after_its_options_dialog(session):
+    out, facts = session
+    drop = facts["drop"]
+    assert drop["handler"] and drop["added"] == ["dropped_blob"], drop
+    assert drop["active"] == "dropped_blob", drop

@@ -71,6 +71,8 @@ def view3d():
 # ----------------------------------------------------------------- import and see
 def test_import_makes_the_plot_active_named_and_visible(scene, tmp_path):
     resolution = (scene.render.resolution_x, scene.render.resolution_y)
+    scene.render.engine = next(e for e in ("BLENDER_EEVEE_NEXT", "BLENDER_EEVEE")
+                               if e in scene.render.bl_rna.properties["engine"].enum_items)
     obj = imported(tmp_path, cmap="magma")
     assert obj.name == "mni_t1" and obj.type == "VOLUME" and obj.select_get()
     assert [o for o in scene.objects if o.select_get()] == [obj]
@@ -84,6 +86,7 @@ def test_import_makes_the_plot_active_named_and_visible(scene, tmp_path):
     far = max(np.linalg.norm(np.array(c) - eye) for c in
               [(x, y, z) for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
     assert space.clip_end >= 2 * far > 1000 and scene.camera.data.clip_end >= far
+    assert scene.eevee.volumetric_end >= far  # for when the user goes back to EEVEE
     assert (scene.render.resolution_x, scene.render.resolution_y) == resolution
 
 
