@@ -115,6 +115,9 @@ def _open_image_editor(image) -> None:
     area = max(new[0].screen.areas, key=lambda a: a.width * a.height)
     area.type = "IMAGE_EDITOR"
     area.spaces.active.image = image
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    with bpy.context.temp_override(window=new[0], area=area, region=region):
+        bpy.ops.image.view_all(fit_view=True)  # the three panels fill the editor
 
 
 CLASSES = (VOLPLOT_OT_check_render,)

@@ -354,9 +354,12 @@ def _settle_shot(name: str, before_key: str, after_key: str):
 
 
 def step_threshold():
-    """Clear below the 60th percentile of the brain's voxels (the panel's "Clear below")."""
+    """Tune as a user would: linear opacity, clear below the 20th percentile of the brain's
+    voxels (CSF), unit distance 1 mm (the surface turns opaque: the folds show)."""
     s = state["volume"].volplot_settings
-    s.below, s.below_percentile = "percentile", 60.0
+    s.opacity = "linear"
+    s.below, s.below_percentile = "percentile", 20.0
+    s.unit_distance = 1.0
     facts["threshold_error"] = s.error
     yield from _settle_shot("03_threshold", "magma", "threshold")
 
