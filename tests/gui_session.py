@@ -440,8 +440,11 @@ def step_drop():
     active = bpy.context.view_layer.objects.active
     facts["drop"] = {"returned": returned, "added": added,
                      "active": None if active is None else active.name}
-    facts["drop"]["handler"] = bpy.types.FileHandler.bl_rna_get_subclass_py(
-        "VOLPLOT_FH_volume") is not None
+    handler = bpy.types.FileHandler.bl_rna_get_subclass_py("VOLPLOT_FH_volume")
+    op = bpy.ops.volplot.import_volume.get_rna_type()
+    facts["drop"].update(handler=handler is not None,
+                         extensions=handler.bl_file_extensions.split(";") if handler else [],
+                         filter=op.properties["filter_glob"].default.split(";"))
 
 
 def step_undo():

@@ -166,3 +166,6 @@ def test_a_dropped_file_is_imported_after_its_options_dialog(session):
     drop = facts["drop"]
     assert drop["handler"] and drop["added"] == ["dropped_blob"], drop
     assert drop["active"] == "dropped_blob", drop
+    # this Blender has no pyvista: .vti is neither offered nor accepted on drop
+    assert ".nii.gz" in drop["extensions"] and ".vti" not in drop["extensions"], drop
+    assert "*.nii.gz" in drop["filter"] and "*.vti" not in drop["filter"], drop
