@@ -27,6 +27,7 @@ from .scene import (
     PROP_KEY,
     add_key_light,
     add_to_scene,
+    camera_frame,
     grid_path,
     new_scene,
     read_camera,
@@ -309,9 +310,8 @@ def frame_object(obj, view: str = "figure", projection: str = "PERSP", scene=Non
     material = obj.data.materials[0] if len(obj.data.materials) else None
     tf = read_material(material)[0] if material else None
     planes, clip_box = read_clips(material) if material else ((), None)
-    r = scene.render
-    camera = frame_view(volume, tf, view, projection, margin, (r.resolution_x, r.resolution_y),
-                        planes, clip_box)
+    camera = frame_view(volume, tf, view, projection, margin, camera_frame(scene)[:2],
+                        planes, clip_box)  # the plot's frame, not the scene's output
     set_camera(camera, scene)
     return camera
 

@@ -301,6 +301,18 @@ def test_clip_box_and_movable_clip_planes(ext, scene, tmp_path):
     assert read_clips(obj.data.materials[0])[0] == () and name not in bpy.data.objects
 
 
+def test_frame_camera_keeps_the_plots_frame(ext, scene, tmp_path):
+    obj = imported(tmp_path)
+    frame = list(scene.camera["volplot_frame"])
+    scene.render.resolution_x, scene.render.resolution_y = 300, 900  # the user's output
+    assert bpy.ops.volplot.frame_camera(view="+z") == {"FINISHED"}
+    assert list(scene.camera["volplot_frame"]) == frame
+    forward = -np.array(scene.camera.matrix_world.col[2][:3])
+    assert forward == pytest.approx((0, 0, -1), abs=1e-6)
+    assert (scene.render.resolution_x, scene.render.resolution_y) == (300, 900)
+    assert obj.name in scene.objects
+
+
 def test_lit_mode_and_background(ext, scene, tmp_path):
     obj = imported(tmp_path)
     obj.volplot_settings.mode = "lit"
