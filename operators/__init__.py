@@ -9,8 +9,6 @@ from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty,
 
 from . import checking, exporting, importing, settings, tuning
 
-_VIEWS = tuning._VIEWS
-
 
 class VolplotSceneSettings(bpy.types.PropertyGroup):
     """What the Plot Expression box edits: the expression, its grid and first look."""
@@ -20,13 +18,13 @@ class VolplotSceneSettings(bpy.types.PropertyGroup):
     extent: FloatProperty(name="Half width", default=1.0, min=1e-6,
                           description="The expression is sampled on [-w, w]^3")
     resolution: IntProperty(name="Voxels", default=64, min=2, max=1024)
-    cmap: StringProperty(name="Colormap", default="viridis", search=settings._cmap_search)
-    opacity: EnumProperty(name="Opacity", items=settings._OPACITIES, default="default")
+    cmap: StringProperty(name="Colormap", default="viridis", search=settings.cmap_search)
+    opacity: EnumProperty(name="Opacity", items=settings.OPACITY_ITEMS, default="default")
     opacity_from: FloatProperty(name="Transparent below", default=0.0, min=0.0, max=100.0,
                                 subtype="PERCENTAGE",
                                 description="Percentile of the data below which the volume "
                                             "is transparent (0: none)")
-    view: EnumProperty(name="View", items=_VIEWS, default="figure")
+    view: EnumProperty(name="View", items=tuning.VIEW_ITEMS, default="figure")
 
 
 CLASSES = (*settings.CLASSES, VolplotSceneSettings, *importing.CLASSES, *tuning.CLASSES,

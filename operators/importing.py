@@ -25,7 +25,6 @@ from .tasks import BackgroundTask
 _NAN = [("refuse", "Refuse", "Stop with an error naming the first NaN/Inf voxel"),
         ("background", "Background", "Replace NaN/Inf by the grid background"),
         ("zero", "Zero", "Replace NaN/Inf by 0")]
-_OPACITIES = settings._OPACITIES
 
 
 def stem(path: str) -> str:
@@ -55,8 +54,8 @@ class VOLPLOT_OT_import_volume(bpy.types.Operator, ImportHelper, BackgroundTask)
     files: CollectionProperty(type=bpy.types.OperatorFileListElement,
                               options={"HIDDEN", "SKIP_SAVE"})
     cmap: StringProperty(name="Colormap", default="viridis",
-                         search=settings._cmap_search)
-    opacity: EnumProperty(name="Opacity", items=_OPACITIES, default="default")
+                         search=settings.cmap_search)
+    opacity: EnumProperty(name="Opacity", items=settings.OPACITY_ITEMS, default="default")
     labels: BoolProperty(name="Label map", description="The values are class numbers: "
                                                         "one colour per class")
     override_spacing: BoolProperty(name="Override spacing",

@@ -29,11 +29,11 @@ _SOURCES = [("colormap", "Colormap", "A colormap with an opacity curve"),
             ("labels", "Label map", "One colour per class"),
             ("custom", "Custom", "The material as edited by hand or by a script")]
 _SCALES = [(s, s.capitalize(), f"{s} value axis") for s in ("linear", "log", "symlog")]
-_OPACITIES = [(k, label, desc) for k, (label, _, desc) in tf_settings.OPACITIES.items()]
+OPACITY_ITEMS = [(k, label, desc) for k, (label, _, desc) in tf_settings.OPACITIES.items()]
 _BELOW = [("none", "Off", "No threshold"), ("value", "Value", "Transparent below a value"),
           ("percentile", "Percentile", "Transparent below a percentile of the non-background "
            "voxels")]
-_CT = [(k, k.removeprefix("ct_").replace("_", " ").title(), (f.__doc__ or "").split("\n")[0])
+CT_ITEMS = [(k, k.removeprefix("ct_").replace("_", " ").title(), (f.__doc__ or "").split("\n")[0])
        for k, f in CT_PRESETS.items()]
 _MODES = [("emission", "Emission–absorption", "The volume-rendering integral (checkable)"),
           ("lit", "Lit", "Light from a sun scattered by the volume (path traced)")]
@@ -77,7 +77,7 @@ def _cmap_picked(self, context):
         self.cmap = self.cmap_pick  # the search field's update rebuilds
 
 
-def _cmap_search(self, context, edit_text):
+def cmap_search(self, context, edit_text):
     text = edit_text.lower()
     return [n for n in colormap_names() if text in n.lower()]
 
@@ -194,7 +194,7 @@ class VolplotObjectSettings(bpy.types.PropertyGroup):
     """What the volplot panels edit for one volume."""
 
     source: EnumProperty(name="Source", items=_SOURCES, default="colormap", update=_changed)
-    cmap: StringProperty(name="Colormap", default="viridis", search=_cmap_search,
+    cmap: StringProperty(name="Colormap", default="viridis", search=cmap_search,
                          update=_tf_changed,
                          description="Any colormap name (matplotlib, cmocean, colorcet, …)")
     cmap_pick: EnumProperty(name="Colormaps", items=_cmap_swatches, update=_cmap_picked,
@@ -207,7 +207,7 @@ class VolplotObjectSettings(bpy.types.PropertyGroup):
     scale: EnumProperty(name="Scale", items=_SCALES, default="linear", update=_tf_changed)
     linthresh: FloatProperty(name="Linear below", default=1.0, min=1e-12, update=_tf_changed,
                              description="symlog: linear within ±this value")
-    opacity: EnumProperty(name="Opacity", items=_OPACITIES, default="default",
+    opacity: EnumProperty(name="Opacity", items=OPACITY_ITEMS, default="default",
                           update=_tf_changed)
     strength: FloatProperty(name="Strength", default=1.0, min=0.0, max=1.0,
                             subtype="FACTOR", update=_changed,
@@ -221,7 +221,7 @@ class VolplotObjectSettings(bpy.types.PropertyGroup):
                                  update=_changed, precision=4,
                                  description="Depth over which an opacity α leaves 1 − α "
                                              "of the light (smaller: more opaque)")
-    preset: EnumProperty(name="CT preset", items=_CT, default="ct_bone", update=_changed)
+    preset: EnumProperty(name="CT preset", items=CT_ITEMS, default="ct_bone", update=_changed)
     classes: CollectionProperty(type=VolplotLabelClass)
     active_class: IntProperty(name="Active class")
     label_alpha: FloatProperty(name="Class opacity", default=1.0, min=0.0, max=1.0,

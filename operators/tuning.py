@@ -12,7 +12,8 @@ from ..addon.transfer import TransferFunction
 from . import settings
 from .common import active_plot, guarded, redraw
 
-_VIEWS = [(v, v, f"Look from {v}") for v in ("figure", "iso", "+x", "-x", "+y", "-y", "+z", "-z")]
+VIEW_ITEMS = [(v, v, f"Look from {v}")
+              for v in ("figure", "iso", "+x", "-x", "+y", "-y", "+z", "-z")]
 _PRESETS = [(p, p.capitalize(), f"The '{p}' render preset") for p in
             ("check", "preview", "publication", "unbiased")]
 
@@ -55,7 +56,7 @@ class VOLPLOT_OT_ct_preset(_OnPlot, bpy.types.Operator):
 
     bl_idname = "volplot.ct_preset"
     bl_label = "CT Preset"
-    preset: EnumProperty(items=settings._CT)
+    preset: EnumProperty(items=settings.CT_ITEMS)
 
     def execute(self, context):
         obj = active_plot(context)
@@ -183,7 +184,7 @@ class VOLPLOT_OT_frame_camera(_OnPlot, bpy.types.Operator):
 
     bl_idname = "volplot.frame_camera"
     bl_label = "Frame Volume"
-    view: EnumProperty(name="View", items=_VIEWS, default="figure")
+    view: EnumProperty(name="View", items=VIEW_ITEMS, default="figure")
 
     def execute(self, context):
         obj = active_plot(context)

@@ -6,7 +6,7 @@ import bpy
 
 from ..addon import retune
 from ..operators.checking import CHECK_KEY
-from ..operators.settings import _CT
+from ..operators.settings import CT_ITEMS
 from .previews import histogram_icon, swatch_icon
 
 
@@ -90,7 +90,7 @@ def transfer_function(layout, obj, context):
     header.label(text="CT presets (Hounsfield units)")
     if body is not None:
         grid = body.grid_flow(columns=3, align=True)
-        for key, label, _ in _CT:
+        for key, label, _ in CT_ITEMS:
             grid.operator("volplot.ct_preset", text=label,
                           depress=s.source == "preset" and s.preset == key).preset = key
     row = layout.row(align=True)
