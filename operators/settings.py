@@ -22,7 +22,7 @@ from ..addon import retune, tf_settings
 from ..addon.colormaps import colormap_names
 from ..addon.errors import VolplotError
 from ..addon.presets import PRESETS as CT_PRESETS
-from ..addon.scene import PROP_KEY, read_material
+from ..addon.scene import PROP_KEY, read_clips, read_material
 
 _SOURCES = [("colormap", "Colormap", "A colormap with an opacity curve"),
             ("preset", "Preset", "A CT preset (Hounsfield units)"),
@@ -252,7 +252,7 @@ def is_plot(obj) -> bool:
 def sync_from_materials(scene, depsgraph):
     """depsgraph handler: a volplot material edited by hand becomes a "custom" transfer
     function, its range and unit distance read back into the settings; a moved clip-plane
-    empty moves its plane."""
+    empty moves its plane, a deleted one removes it."""
     materials = depsgraph.id_type_updated("MATERIAL")
     moved = {u.id.original.name for u in depsgraph.updates
              if isinstance(u.id, bpy.types.Object) and u.is_updated_transform}
@@ -262,8 +262,10 @@ def sync_from_materials(scene, depsgraph):
         edit = retune.hand_edit(obj) if materials else None
         if edit:
             _read_back(obj, edit)
-        if moved and any(i.empty and i.empty.name in moved
-                         for i in obj.volplot_settings.clip_planes):
+        planes = obj.volplot_settings.clip_planes
+        if (moved and any(i.empty and i.empty.name in moved for i in planes)) or (
+                len(planes) and len(clip_planes(obj)) != len(
+                    read_clips(obj.data.materials[0])[0])):  # an empty was deleted
             apply(obj)
 
 

@@ -299,6 +299,10 @@ def test_clip_box_and_movable_clip_planes(ext, scene, tmp_path):
     assert np.dot(point, normal) == pytest.approx(-((lo[2] + hi[2]) / 2 + 100.0), rel=1e-5)
     assert bpy.ops.volplot.remove_clip_plane(index=0) == {"FINISHED"}
     assert read_clips(obj.data.materials[0])[0] == () and name not in bpy.data.objects
+    bpy.ops.volplot.add_clip_plane(axis="+X")
+    bpy.data.objects.remove(s.clip_planes[0].empty)  # deleted in the outliner
+    bpy.context.view_layer.update()
+    assert read_clips(obj.data.materials[0])[0] == ()
 
 
 def test_frame_camera_keeps_the_plots_frame(ext, scene, tmp_path):
