@@ -33,7 +33,7 @@ WRITTEN_KEY = "volplot_written"
 KEEP = object()
 
 
-@lru_cache(maxsize=2)
+@lru_cache(maxsize=1)  # one grid in memory (the volume being edited)
 def _read(path: str, grid: str, stamp: tuple):
     from .vdb import read_vdb
 
