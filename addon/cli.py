@@ -486,6 +486,9 @@ def main(argv=None) -> int:
             os.environ[variable] = "1"
             argv = [a for a in argv if a != flag]
     args = parser().parse_args(argv)
+    for name, value in vars(args).items():  # "~/data/ct.nii" as the shell would mean it
+        if isinstance(value, str) and value.startswith("~"):
+            setattr(args, name, os.path.expanduser(value))
     try:
         status = args.run(args)
     except VolplotError as exc:

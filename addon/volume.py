@@ -84,7 +84,7 @@ class Volume:
         shape = _check_shape(a)
         spacing = _triple(spacing, "spacing", positive=True)
         origin = _triple(origin, "origin")
-        dtype = np.dtype(getattr(a, "dtype", np.asarray(a).dtype))
+        dtype = np.dtype(a.dtype if hasattr(a, "dtype") else np.asarray(a).dtype)  # lazy
         if dtype.kind not in "biuf":
             raise VolumeError(
                 f"array dtype {dtype} is not real numbers; pass bool, integer or float data "
@@ -487,7 +487,14 @@ def _is_lazy(a) -> bool:
 
 
 def _check_shape(a) -> tuple[int, int, int]:
-    shape = tuple(int(n) for n in getattr(a, "shape", np.shape(a)))
+    if hasattr(a, "shape"):  # a lazy source's shape, without reading it
+        shape = tuple(int(n) for n in a.shape)
+    else:
+        try:
+            shape = np.shape(a)
+        except ValueError:  # numpy: "inhomogeneous shape"
+            raise VolumeError("the nested lists are ragged (rows of different lengths); "
+                              "pass a rectangular 3-D array") from None
     if len(shape) != 3:
         raise VolumeError(
             f"a volume needs a 3-D array indexed [x, y, z], got shape {shape}; "

@@ -46,6 +46,7 @@ def load(path, **options) -> Volume | list[Volume]:
     Glob matches are sorted naturally (``f2`` before ``f10``) and every frame of every
     file is returned in that order.
     """
+    path = _user_path(path)
     if _is_pattern(path):
         return [v for p in _matches(path) for v in _load_one(p, options)]
     path = Path(path)
@@ -89,6 +90,7 @@ def readable() -> tuple[tuple[str, ...], dict[str, str]]:
 def info(path, **options) -> dict:
     """What a file holds (shape [x, y, z], dtype, spacing, origin, units, arrays, value range
     where the header has it) without reading its voxel data."""
+    path = _user_path(path)
     if _is_pattern(path):
         files = _matches(path)
         return {**_reader(files[0]).info(files[0], **options), "pattern": str(path),
@@ -104,6 +106,10 @@ def family(path) -> str:
     if not path.exists():
         raise ReaderError(f"{path} does not exist; volplot reads {', '.join(SUFFIXES)} and "
                           f"{_FOLDERS}")
+    kind = _special(path)
+    if kind:  # reading a pipe or a device would wait for ever or never end
+        raise ReaderError(f"{path} is {kind}, not a file or folder; volplot reads regular "
+                          "files and folders (copy the data into a file first)")
     if path.is_dir():
         if name.endswith(".zarr") or any((path / f).exists() for f in (".zgroup", ".zarray")):
             return "zarr"
@@ -117,6 +123,24 @@ def family(path) -> str:
         return "dicom"
     raise ReaderError(f"{path}: cannot read {path.suffix or 'files without a suffix'}; "
                       f"volplot reads {', '.join(SUFFIXES)} and {_FOLDERS}")
+
+
+def _user_path(path):
+    """``path`` with a leading ``~`` expanded, as a shell would."""
+    text = os.fspath(path)
+    return os.path.expanduser(text) if text.startswith("~") else path
+
+
+def _special(path: Path) -> str | None:
+    """What a path that is neither a regular file nor a folder is, or None."""
+    import stat
+
+    mode = path.stat().st_mode
+    for test, kind in ((stat.S_ISFIFO, "a named pipe"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return kind
+    return None
 
 
 def _reader(path):

@@ -1,0 +1,87 @@
+"""Bad input ends in a clear error, never a hang or a memory blow-up (issue: bad input and
+faults; the start of its corpus). Every case runs under a time bound (SIGALRM) and a
+memory bound (tracemalloc's peak)."""
+
+import os
+import signal
+import tracemalloc
+from contextlib import contextmanager
+
+import numpy as np
+import pytest
+
+import volplot
+import volplot.volume
+from volplot.errors import ReaderError, VolumeError
+
+SECONDS = 20
+MIB = 2**20
+
+
+@contextmanager
+def bounded(seconds=SECONDS, peak_mib=64):
+    """Fail instead of hanging past ``seconds`` or allocating more than ``peak_mib``."""
+    def expire(*_):
+        raise TimeoutError(f"the case ran past {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, expire)
+    signal.alarm(seconds)
+    tracemalloc.start()
+    try:
+        yield
+    finally:
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    assert peak < peak_mib * MIB, f"peak {peak / MIB:.0f} MiB > {peak_mib} MiB"
+
+
+@pytest.fixture
+def special_files(tmp_path):
+    fifo = tmp_path / "scan.nii"
+    os.mkfifo(fifo)
+    return {"named pipe": fifo, "character device": "/dev/zero"}
+
+
+@pytest.mark.parametrize("kind", ["named pipe", "character device"])
+@pytest.mark.parametrize("entry", ["load", "info"])
+def test_special_files_are_refused_before_opening(special_files, kind, entry):
+    with bounded(), pytest.raises(ReaderError, match=f"is a {kind}, not a file or folder"):
+        getattr(volplot.readers, entry)(special_files[kind])
+
+
+def test_a_ragged_list_is_a_volume_error():
+    with bounded(), pytest.raises(VolumeError, match="ragged"):
+        volplot.Volume.from_array([[[1, 2], [3]], [[1, 2], [3, 4]]])
+
+
+@pytest.mark.parametrize("suffix", [".h5", ".zarr"])
+def test_lazy_sources_are_not_read_whole(tmp_path, monkeypatch, suffix):
+    """A 32 MiB dataset read in 2 MiB slabs: the whole array is never in memory (the dtype
+    used to be taken with np.asarray(a), which read all of it)."""
+    a = np.random.default_rng(0).random((128, 256, 256), dtype=np.float32)
+    path = tmp_path / f"big{suffix}"
+    if suffix == ".h5":
+        import h5py
+
+        with h5py.File(path, "w") as f:
+            f["v"] = a
+    else:
+        import zarr
+
+        z = zarr.open(str(path), mode="w", shape=a.shape, chunks=(128, 64, 64), dtype="f4")
+        z[:] = a
+    monkeypatch.setattr(volplot.volume, "SLAB_BYTES", 2 * MIB)
+    with bounded(peak_mib=24):
+        v = volplot.load(path)
+    assert v.shape == (256, 256, 128) or v.shape == a.shape[::-1]
+    assert v.value_range == pytest.approx((float(a.min()), float(a.max())))
+
+
+def test_a_leading_tilde_is_the_home_folder(tmp_path, monkeypatch):
+    monkeypatch.setenv("HOME", str(tmp_path))
+    np.save(tmp_path / "a.npy", np.ones((3, 4, 5), np.float32))
+    with bounded():
+        assert volplot.load("~/a.npy").shape == (3, 4, 5)
+        assert volplot.readers.info("~/a.npy")["shape"] == (3, 4, 5)
