@@ -20,6 +20,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from .budget import check_voxels
 from .errors import VolumeError
 
 #: output bytes per slab: small enough for f's temporaries to stay in cache (4-8 MiB measured
@@ -132,6 +133,7 @@ def _check_shape(shape) -> tuple[int, int, int]:
     if len(items) != 3 or not all(isinstance(n, numbers.Integral) and not isinstance(n, bool)
                                   and n >= 1 for n in items):
         raise VolumeError(f"shape must be three positive integers (nx, ny, nz), got {shape!r}")
+    check_voxels(items, "the sampling grid")
     return tuple(int(n) for n in items)
 
 

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import replacing
+from .budget import check_voxels
 from .errors import VDBError
 from .file_checks import check_vdb
 from .version import __version__
@@ -337,6 +338,7 @@ def _grid_to_volume(grid, path: Path) -> Volume:
         if min(shape) < 1:
             raise VDBError(f"{path}: grid {grid.name!r} has no active voxels")
     dtype = np.int32 if grid.valueTypeName.startswith("int") else np.float32
+    check_voxels(shape, f"{path}: grid {grid.name!r}")
     arr = np.full(shape, grid.background, dtype)
     grid.copyToArray(arr, tuple(int(v) for v in lo))
     if info.get("labels") and dtype != np.int32:  # labels stored in a float grid

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from .budget import check_voxels
 from .errors import VolumeError
 
 #: Largest integer magnitude float32 holds exactly.
@@ -503,6 +504,7 @@ def _check_shape(a) -> tuple[int, int, int]:
         )
     if min(shape) < 1:
         raise VolumeError(f"array shape {shape} has an empty axis")
+    check_voxels(shape, f"the array ({type(a).__name__})")
     return shape
 
 

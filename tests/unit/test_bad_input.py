@@ -85,3 +85,49 @@ def test_a_leading_tilde_is_the_home_folder(tmp_path, monkeypatch):
     with bounded():
         assert volplot.load("~/a.npy").shape == (3, 4, 5)
         assert volplot.readers.info("~/a.npy")["shape"] == (3, 4, 5)
+
+
+HUGE = "more than the budget of"
+
+
+def _huge_nifti(path):
+    import nibabel as nib
+
+    header = nib.Nifti1Header()
+    header.set_data_shape((32767,) * 3)
+    header.set_data_dtype(np.uint8)
+    path.write_bytes(header.binaryblock + b"\0" * 4 + b"\1" * 64)  # 64 bytes of data
+    return path
+
+
+@pytest.mark.parametrize("case", ["broadcast view", "expression", "function", "nifti header",
+                                  "plot"])
+def test_claimed_huge_shapes_are_refused_before_allocating(tmp_path, case):
+    calls = {
+        "broadcast view": lambda: volplot.Volume.from_array(
+            np.broadcast_to(np.float32(0), (10**5,) * 3)),
+        "expression": lambda: volplot.Volume.from_expression("x + y", ((0, 1),) * 3,
+                                                             (10**5,) * 3),
+        "function": lambda: volplot.Volume.from_function(lambda x, y, z: x, ((0, 1),) * 3,
+                                                         (4096, 4096, 4096 * 64)),
+        "nifti header": lambda: volplot.load(_huge_nifti(tmp_path / "huge.nii")),
+        "plot": lambda: volplot.as_volume("x * y", bounds=((0, 1),) * 3, shape=(50000,) * 3),
+    }
+    with bounded(), pytest.raises(volplot.VolplotError, match=HUGE):
+        calls[case]()
+
+
+def test_the_budget_is_configurable_and_checked_on_grid_files(tmp_path, monkeypatch):
+    vol = volplot.Volume.from_array(np.ones((16, 16, 16), np.float32))
+    path = tmp_path / "v.vdb"
+    volplot.write_vdb(path, vol)
+    monkeypatch.setenv("VOLPLOT_MAX_VOXELS", "1000")
+    with bounded(), pytest.raises(VolumeError, match="16×16×16 = 4.1e\\+03 voxels"):
+        volplot.read_vdb(path)
+    with pytest.raises(VolumeError, match="16×16×16"):
+        volplot.Volume.from_array(np.ones((16, 16, 16), np.float32))
+    monkeypatch.setenv("VOLPLOT_MAX_VOXELS", "lots")
+    with pytest.raises(VolumeError, match="not a number of voxels"):
+        volplot.Volume.from_array(np.ones((4, 4, 4), np.float32))
+    monkeypatch.setenv("VOLPLOT_MAX_VOXELS", "5e3")
+    assert volplot.read_vdb(path).shape == (16, 16, 16)
