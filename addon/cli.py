@@ -38,6 +38,21 @@ def demo(args) -> None:
           f"{result.settings.samples} samples, {result.seconds:.1f} s Cycles)")
 
 
+def _open_blend(path: str) -> None:
+    """Open a .blend, or a VolplotError saying why Blender cannot."""
+    import os
+
+    import bpy
+
+    if not os.path.isfile(path):
+        raise VolplotError(f"{path} does not exist (or is not a file); give a saved .blend")
+    try:
+        bpy.ops.wm.open_mainfile(filepath=path)
+    except RuntimeError as exc:
+        reason = str(exc).removeprefix("Error: ").strip()
+        raise VolplotError(f"{path}: Blender cannot open it ({reason})") from None
+
+
 def check(args) -> int:
     """Render a plot with Cycles (``check`` preset) and the reference caster; print the
     comparison. SOURCE is an expression, a volume file or a .blend whose volplot volumes are
@@ -48,7 +63,7 @@ def check(args) -> int:
     from .plotting import CHECK_STEP, Plot, plot
 
     if args.source.endswith(".blend"):
-        bpy.ops.wm.open_mainfile(filepath=args.source)
+        _open_blend(args.source)
         plots = [Plot.from_object(o) for o in bpy.context.scene.objects
                  if o.type == "VOLUME" and "volplot" in o]
         if not plots:

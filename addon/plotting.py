@@ -75,8 +75,13 @@ class Plot:
             raise SceneError(f"{obj.name!r} is not a volplot volume; add one with volplot.plot")
         from .vdb import read_vdb
 
-        meta = json.loads(info)
-        volume = read_vdb(grid_path(obj), meta["grid"])
+        try:
+            meta = json.loads(info)
+            grid, _ = meta["grid"], meta["file"]
+        except (ValueError, KeyError, TypeError) as exc:
+            raise SceneError(f"{obj.name!r}: its volplot property is damaged ({exc!r}); "
+                             "plot the data again with volplot.plot") from None
+        volume = read_vdb(grid_path(obj), grid)
         material = obj.data.materials[0]
         tf, ud, _ = read_material(material)
         planes, box = read_clips(material)

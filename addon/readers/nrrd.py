@@ -56,6 +56,10 @@ def _geometry(path, oblique):
     nrrd = need("nrrd")
     with reading(path, "NRRD"):
         header = nrrd.read_header(str(path))
+    missing = [k for k in ("type", "dimension", "sizes") if k not in header]
+    if missing:
+        raise ReaderError(f"{path}: the NRRD header lacks the required field(s) "
+                          f"{', '.join(missing)}; the file is damaged or not an NRRD file")
     sizes = [int(n) for n in header["sizes"]]
     need_3d(sizes, path)
     if "space directions" in header:

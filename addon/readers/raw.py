@@ -38,7 +38,11 @@ def info(path, shape=None, dtype=None, byte_order=None, order=None, offset: int 
 def _open(path, shape, dtype, byte_order, order, offset):
     if shape is None or dtype is None or order is None:
         raise ReaderError(f"{path}: a raw file has no header; pass {_USAGE}")
-    dt = np.dtype(dtype)
+    try:
+        dt = np.dtype(dtype)
+    except TypeError:
+        raise ReaderError(f"{path}: dtype {dtype!r} is not a numpy type; pass one such as "
+                          "'uint8', 'int16', 'uint16' or 'float32'") from None
     if dt.itemsize > 1:
         if byte_order not in ("<", ">"):
             raise ReaderError(f"{path}: pass byte_order='<' (little endian) or '>' (big endian) "

@@ -48,3 +48,20 @@ def test_errors_exit_2_with_one_line():
     proc = run("check", "__import__('os').system('true')")
     assert proc.returncode == 2
     assert proc.stderr.startswith("volplot: ") and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("case", ["missing", "garbage", "damaged property"])
+def test_check_of_a_bad_blend_exits_2_with_one_line(empty_scene, tmp_path, case):
+    blend = tmp_path / f"{case.replace(' ', '_')}.blend"
+    if case == "garbage":
+        blend.write_bytes(b"not a blend file")
+    elif case == "damaged property":
+        p = volplot.plot("exp(-4*(x*x + y*y + z*z))", shape=(8, 8, 8), resolution=(16, 16))
+        p.object["volplot"] = "{broken json"
+        bpy.ops.wm.save_as_mainfile(filepath=str(blend), copy=True)
+    proc = run("check", str(blend))
+    assert proc.returncode == 2, proc.stdout[-1000:] + proc.stderr[-1000:]
+    last = [ln for ln in proc.stderr.splitlines() if ln.startswith("volplot: ")]
+    assert last and "Traceback" not in proc.stderr, proc.stderr[-2000:]
+    assert {"missing": "does not exist", "garbage": "Blender cannot open it",
+            "damaged property": "volplot property is damaged"}[case] in last[-1]

@@ -131,3 +131,17 @@ def test_the_budget_is_configurable_and_checked_on_grid_files(tmp_path, monkeypa
         volplot.Volume.from_array(np.ones((4, 4, 4), np.float32))
     monkeypatch.setenv("VOLPLOT_MAX_VOXELS", "5e3")
     assert volplot.read_vdb(path).shape == (16, 16, 16)
+
+
+def test_header_and_option_mistakes_are_reader_errors(tmp_path):
+    nrrd = tmp_path / "nosizes.nrrd"
+    nrrd.write_bytes(b"NRRD0004\ntype: float\ndimension: 3\nencoding: raw\n\n")
+    raw = tmp_path / "x.raw"
+    raw.write_bytes(bytes(100))
+    with bounded():
+        with pytest.raises(ReaderError, match="nosizes.nrrd: the NRRD header lacks .*sizes"):
+            volplot.load(nrrd)
+        with pytest.raises(ReaderError, match="nosizes.nrrd: the NRRD header lacks"):
+            volplot.readers.info(nrrd)
+        with pytest.raises(ReaderError, match="dtype 'floatish' is not a numpy type"):
+            volplot.load(raw, shape=(2, 5, 10), dtype="floatish", order="zyx")
