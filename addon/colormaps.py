@@ -134,6 +134,12 @@ def categorical_palette(n, palette="tab10"):
     else:
         colors = _lut(qualified, max(n, 2))
     colors = colors[::-1] if reverse else colors
+    if n > len(colors):
+        import warnings
+
+        warnings.warn(f"the {palette!r} palette has {len(colors)} colours; classes "
+                      f"{len(colors) + 1}–{n} repeat them (palette='glasbey' gives {n} "
+                      "distinct colours)", stacklevel=2)
     return colors[np.arange(n) % len(colors)]
 
 

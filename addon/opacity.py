@@ -18,7 +18,14 @@ _SAMPLES = 129  # samples of the smooth presets (sigmoid, gaussian)
 def _curve(p01, values, vmin, vmax):
     if not vmax > vmin:
         raise TransferFunctionError(f"opacity preset needs vmin < vmax, got {vmin}, {vmax}")
-    values = np.clip(np.asarray(values, dtype=np.float64), 0.0, 1.0)
+    values = np.asarray(values, dtype=np.float64)
+    if not (np.all(np.isfinite(values)) and values.min() >= -1e-12
+            and values.max() <= 1 + 1e-12):
+        raise TransferFunctionError(
+            f"opacity values must lie within 0 … 1 (an opacity is a fraction of the light "
+            f"absorbed per unit distance), got {values.min():g} … {values.max():g}; for a "
+            "more opaque plot shorten unit_distance instead")
+    values = np.clip(values, 0.0, 1.0)  # rounding only
     return vmin + np.asarray(p01, dtype=np.float64) * (vmax - vmin), values
 
 

@@ -11,6 +11,7 @@ filter, nothing stochastic or clamped); ``publication`` anti-aliases; ``preview`
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from numbers import Integral, Real
 
 from .errors import RenderError
 
@@ -41,6 +42,25 @@ class RenderSettings:
     background: tuple[float, float, float] | str = (0.0, 0.0, 0.0)  # or "transparent"
     file_format: str = "OPEN_EXR"  # OPEN_EXR | PNG | TIFF
     color_depth: str = "32"
+
+    def __post_init__(self):
+        for name, least in (("samples", 1), ("supersample", 1), ("volume_bounces", 0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, Integral) or value < least:
+                raise RenderError(f"{name} must be a whole number ≥ {least}, got {value!r}")
+        for name in ("step_rate", "filter_width"):
+            value = getattr(self, name)
+            if not (isinstance(value, Real) and value > 0):
+                raise RenderError(f"{name} must be a positive number, got {value!r}")
+        if self.max_side is not None and not (isinstance(self.max_side, Integral)
+                                              and self.max_side >= 1):
+            raise RenderError(f"max_side must be a whole number ≥ 1 or None, got "
+                              f"{self.max_side!r}")
+        if self.resolution is not None and not (
+                len(self.resolution) == 2 and all(isinstance(v, Integral) and v >= 1
+                                                  for v in self.resolution)):
+            raise RenderError(f"resolution must be two whole numbers ≥ 1 (width, height), "
+                              f"got {self.resolution!r}")
 
     def with_(self, **changes) -> RenderSettings:
         """A copy with some settings changed (unknown names raise)."""

@@ -304,6 +304,7 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     """
     scene = scene or bpy.context.scene
     name = name or volume.name
+    check_clip_box(clip_box, volume)
     ud = float(unit_distance or getattr(tf, "unit_distance", None) or volume.default_unit_distance)
     volume = with_required_fields(volume, tf)
     path = grid_file(volume, folder)
@@ -335,6 +336,25 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
         "units": volume.units, "background": volume.background,
         "culled": culling.interval_to_json(hidden if render_path else None)})
     return obj
+
+
+def check_clip_box(clip_box, volume: Volume) -> None:
+    """A clip box must be ``(min corner, max corner)`` with min < max on every axis and must
+    keep some of the data's box; otherwise the plot would be empty without a word."""
+    if clip_box is None:
+        return
+    lo, hi = (np.asarray(c, float) for c in clip_box)
+    if lo.shape != (3,) or hi.shape != (3,) or not np.all(np.isfinite([lo, hi])):
+        raise SceneError(f"clip_box must be ((x0, y0, z0), (x1, y1, z1)), got {clip_box!r}")
+    if np.any(lo >= hi):
+        axis = "xyz"[int(np.argmax(lo >= hi))]
+        raise SceneError(f"the clip box is inverted or empty along {axis} ({lo.tolist()} … "
+                         f"{hi.tolist()}); give the min corner first, below the max corner")
+    data_lo, data_hi = volume.bounds
+    if np.any(hi < data_lo) or np.any(lo > data_hi):
+        raise SceneError(f"the clip box {lo.tolist()} … {hi.tolist()} keeps nothing of the data "
+                         f"({np.round(data_lo, 6).tolist()} … {np.round(data_hi, 6).tolist()}, "
+                         "world units)")
 
 
 def _scene_object(scene, name: str):

@@ -145,3 +145,31 @@ def test_header_and_option_mistakes_are_reader_errors(tmp_path):
             volplot.readers.info(nrrd)
         with pytest.raises(ReaderError, match="dtype 'floatish' is not a numpy type"):
             volplot.load(raw, shape=(2, 5, 10), dtype="floatish", order="zyx")
+
+
+@pytest.mark.parametrize("opacity", [2.0, -0.5, [0.0, 3.0], ("sigmoid", {"high": 1.5})])
+def test_opacity_beyond_one_is_refused_not_clipped(opacity):
+    from volplot.errors import TransferFunctionError
+
+    with bounded(), pytest.raises(TransferFunctionError, match="within 0 … 1|lie in \\[0, 1\\]"):
+        volplot.TransferFunction.from_colormap("gray", 0.0, 1.0, opacity=opacity)
+
+
+@pytest.mark.parametrize("change", [{"samples": 0}, {"samples": 2.5}, {"supersample": 0},
+                                    {"step_rate": 0.0}, {"filter_width": -1.0},
+                                    {"resolution": (0, 4)}, {"max_side": 0}])
+def test_render_settings_refuse_what_cycles_would_quietly_change(change):
+    from volplot.errors import RenderError
+    from volplot.render_settings import preset
+
+    name = next(iter(change))
+    with bounded(), pytest.raises(RenderError, match=name):
+        preset("preview", **change)
+
+
+def test_a_palette_too_short_for_the_classes_says_so():
+    from volplot.colormaps import categorical_palette
+
+    with pytest.warns(UserWarning, match="'tab20' palette has 20 colours; classes 21–23"):
+        assert len(categorical_palette(23, "tab20")) == 23
+    assert len(categorical_palette(23, "glasbey")) == 23  # enough colours: no warning

@@ -1,0 +1,29 @@
+"""Plot parameters that would give an empty or silently changed plot are refused, and the
+scene stays as it was (issue: bad input and faults)."""
+
+import bpy
+import pytest
+
+import volplot
+from volplot.errors import SceneError
+
+E = "exp(-4*(x*x + y*y + z*z))"
+
+
+@pytest.mark.parametrize("box, message", [
+    (((1, 1, 1), (-1, -1, -1)), "inverted or empty along x"),
+    (((0, -1, 0), (0.5, -1, 1)), "inverted or empty along y"),
+    (((5, 5, 5), (6, 6, 6)), "keeps nothing of the data"),
+    (((0, 0), (1, 1)), "clip_box must be"),
+])
+def test_a_clip_box_that_keeps_nothing_is_refused(empty_scene, box, message):
+    before = sorted(o.name for o in bpy.data.objects)
+    with pytest.raises(SceneError, match=message):
+        volplot.plot(E, shape=(8, 8, 8), resolution=(16, 16), clip_box=box)
+    assert sorted(o.name for o in bpy.data.objects) == before
+
+
+def test_samples_zero_is_refused_before_rendering(empty_scene):
+    p = volplot.plot(E, shape=(8, 8, 8), resolution=(16, 16))
+    with pytest.raises(volplot.VolplotError, match="samples must be a whole number ≥ 1"):
+        p.render("preview", samples=0)
