@@ -180,8 +180,19 @@ class Volume:
             (float(b[1]) - float(b[0])) / (n - 1) if n > 1 else 1.0 for b, n in zip(bounds, shape)
         ]
         how["bounds"] = [[float(b[0]), float(b[1])] for b in bounds]
-        return cls.from_array(values, spacing=spacing, origin=lo, name=name, units=units,
-                              provenance=how, **kw)
+        try:
+            return cls.from_array(values, spacing=spacing, origin=lo, name=name, units=units,
+                                  provenance=how, **kw)
+        except VolumeError as exc:
+            if not np.all(np.isfinite(values)):  # say which formula, and where
+                first = np.argwhere(~np.isfinite(values))[0]
+                at = ", ".join(f"{c}={lo[a] + first[a] * spacing[a]:.4g}"
+                               for a, c in enumerate("xyz"))
+                what = (f"the expression {how['expression']!r}" if "expression" in how
+                        else f"the function {how.get('function')}")
+                raise VolumeError(f"{what} is NaN or infinite at {at} (a division by zero, "
+                                  f"a log of 0 or below, …): {exc}") from None
+            raise
 
     # ------------------------------------------------------------------- geometry
     @property

@@ -173,3 +173,14 @@ def test_a_palette_too_short_for_the_classes_says_so():
     with pytest.warns(UserWarning, match="'tab20' palette has 20 colours; classes 21–23"):
         assert len(categorical_palette(23, "tab20")) == 23
     assert len(categorical_palette(23, "glasbey")) == 23  # enough colours: no warning
+
+
+def test_a_formula_that_divides_by_zero_is_named_with_the_point():
+    with bounded(), pytest.raises(VolumeError, match=r"the expression '1/\(x-0.5\)' is NaN or "
+                                                     r"infinite at x=0.5, y=0, z=0"):
+        volplot.Volume.from_expression("1/(x-0.5)", ((0, 1),) * 3, (3, 3, 3))
+    with pytest.raises(VolumeError, match="the function .*<lambda>.* is NaN or infinite"):
+        volplot.Volume.from_function(lambda x, y, z: np.log(x + 0 * y * z), ((0, 1),) * 3,
+                                     (3, 3, 3))
+    v = volplot.Volume.from_expression("1/(x-0.5)", ((0, 1),) * 3, (3, 3, 3), nan=0.0)
+    assert v.array()[1].max() == 0.0  # nan= still replaces, as asked
