@@ -119,7 +119,9 @@ def family(path) -> str:
     for suffix in sorted(_FAMILIES, key=len, reverse=True):
         if name.endswith(suffix):
             return _FAMILIES[suffix]
-    if _is_dicom(path):
+    from ._common import has_dicom_preamble  # (_common needs the Volume class)
+
+    if has_dicom_preamble(path):
         return "dicom"
     raise ReaderError(f"{path}: cannot read {path.suffix or 'files without a suffix'}; "
                       f"volplot reads {', '.join(SUFFIXES)} and {_FOLDERS}")
@@ -161,9 +163,6 @@ def _matches(pattern) -> list[Path]:
     return files
 
 
-def _is_dicom(path: Path) -> bool:
-    with open(path, "rb") as f:
-        return f.read(132)[128:] == b"DICM"
 
 
 __all__ = ["SUFFIXES", "family", "info", "load", "readable"]

@@ -32,6 +32,12 @@ _UNITS = {
 }
 
 
+def has_dicom_preamble(path) -> bool:
+    """Whether a file starts as DICOM files do (128 bytes, then "DICM")."""
+    with open(path, "rb") as f:
+        return f.read(132)[128:] == b"DICM"
+
+
 def need(module: str):
     """Import a reader library, or say how to get it."""
     try:

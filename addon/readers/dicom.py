@@ -25,7 +25,16 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ReaderError
-from ._common import axis_aligned, build, describe, natural_sorted, need, reading, reorient
+from ._common import (
+    axis_aligned,
+    build,
+    describe,
+    has_dicom_preamble,
+    natural_sorted,
+    need,
+    reading,
+    reorient,
+)
 
 
 def load(path, series: str | None = None, oblique: str = "refuse", **options) -> list:
@@ -58,15 +67,24 @@ def info(path, series: str | None = None, oblique: str = "refuse", **_) -> dict:
 
 
 # ------------------------------------------------------------------------------ slices
+
 def _slices(path: Path, series, pixels: bool):
     """Per-slice geometry dicts (and the first dataset) of a folder or multi-frame file."""
     pydicom = need("pydicom")
     if path.is_dir():
         found = {}
         for f in natural_sorted(p for p in path.iterdir() if p.is_file()):
+            looks_dicom = f.suffix.lower() == ".dcm" or has_dicom_preamble(f)
             try:
                 ds = pydicom.dcmread(f, stop_before_pixels=not pixels)
-            except Exception:  # not DICOM (notes, DICOMDIR indexes): skipped
+                if looks_dicom and len(ds) == 0:  # the header ends before any element
+                    raise ValueError("no data elements after the file header (truncated)")
+            except Exception as exc:  # not DICOM (notes, DICOMDIR indexes): skipped
+                if looks_dicom:  # a damaged slice: never dropped without a word
+                    raise ReaderError(
+                        f"{f}: a damaged DICOM file in {path} ({type(exc).__name__}: {exc}); "
+                        "the volume would silently lose this slice: repair or remove the "
+                        "file") from None
                 continue
             if "Rows" in ds:
                 found.setdefault(str(ds.get("SeriesInstanceUID", "")), []).append((f, ds))

@@ -23,8 +23,24 @@ from ..errors import ReaderError
 from ._common import build, describe, frame_keys, natural_sorted, need, reading, reorient, unit_name
 
 
-def load(path, channel: int | None = None, **options) -> list:
-    """Volumes of a TIFF file or slice folder (one per time point)."""
+def _series(tif, path, series: int | None):
+    """The image series to read: the only one, or ``series`` of several (never the first
+    silently)."""
+    n = len(tif.series)
+    if series is None:
+        if n > 1:
+            shapes = "; ".join(f"{k}: {s.axes} {tuple(s.shape)}" for k, s in enumerate(tif.series))
+            raise ReaderError(f"{path} holds {n} image series ({shapes}); choose one with "
+                              "series=k")
+        series = 0
+    if not 0 <= int(series) < n:
+        raise ReaderError(f"{path} has no series {series}; it holds {n} (0 … {n - 1})")
+    return tif.series[int(series)]
+
+
+def load(path, channel: int | None = None, series: int | None = None, **options) -> list:
+    """Volumes of a TIFF file or slice folder (one per time point); ``series`` picks one
+    image series of a file holding several."""
     tifffile = need("tifffile")
     if path.is_dir():
         files = _slices(path)
@@ -35,18 +51,18 @@ def load(path, channel: int | None = None, **options) -> list:
         return [build(reorient(data, (2, 1, 0)), path, "tiff", spacing=spacing, units=units,
                       provenance=prov, options=options)]
     with reading(path, "TIFF"), tifffile.TiffFile(path) as tif:
-        series = tif.series[0]
-        axes, time, fixed = _layout(series.axes, series.shape, path, channel)
+        chosen = _series(tif, path, series)
+        axes, time, fixed = _layout(chosen.axes, chosen.shape, path, channel)
         spacing, units, how = _spacing(tif)
-        data = series.asarray()
-    prov = {"axes": series.axes, "spacing_from": how}
+        data = chosen.asarray()
+    prov = {"axes": chosen.axes, "spacing_from": how}
     return [build(reorient(data, axes, fixed={**fixed, **f}), path, "tiff", spacing=spacing,
                   units=units, provenance={**prov, **({"frame": f[time]} if f else {})},
                   options=options)
-            for f in frame_keys(series.shape, time)]
+            for f in frame_keys(chosen.shape, time)]
 
 
-def info(path, channel: int | None = None, **_) -> dict:
+def info(path, channel: int | None = None, series: int | None = None, **_) -> dict:
     """Axes, shape, dtype and spacing from the TIFF tags and metadata (no pixels read)."""
     tifffile = need("tifffile")
     if path.is_dir():
@@ -58,13 +74,13 @@ def info(path, channel: int | None = None, **_) -> dict:
                             page.dtype, spacing, (0.0, 0.0, 0.0), units, slices=len(files),
                             spacing_from=how)
     with reading(path, "TIFF"), tifffile.TiffFile(path) as tif:
-        series = tif.series[0]
-        axes, time, _ = _layout(series.axes, series.shape, path, channel)
+        chosen = _series(tif, path, series)
+        axes, time, _ = _layout(chosen.axes, chosen.shape, path, channel)
         spacing, units, how = _spacing(tif)
         kind = "OME-TIFF" if tif.is_ome else "ImageJ" if tif.is_imagej else "TIFF"
-        return describe(path, "tiff", [series.shape[a] for a in axes], series.dtype, spacing,
-                        (0.0, 0.0, 0.0), units, axes=series.axes, kind=kind,
-                        frames=None if time is None else series.shape[time],
+        return describe(path, "tiff", [chosen.shape[a] for a in axes], chosen.dtype, spacing,
+                        (0.0, 0.0, 0.0), units, axes=chosen.axes, kind=kind,
+                        frames=None if time is None else chosen.shape[time],
                         spacing_from=how)
 
 

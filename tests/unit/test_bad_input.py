@@ -184,3 +184,50 @@ def test_a_formula_that_divides_by_zero_is_named_with_the_point():
                                      (3, 3, 3))
     v = volplot.Volume.from_expression("1/(x-0.5)", ((0, 1),) * 3, (3, 3, 3), nan=0.0)
     assert v.array()[1].max() == 0.0  # nan= still replaces, as asked
+
+
+def test_a_tiff_with_two_series_asks_which(tmp_path):
+    import tifffile
+
+    path = tmp_path / "two.tif"
+    tifffile.imwrite(path, np.zeros((4, 5, 6), np.uint8))
+    tifffile.imwrite(path, np.ones((7, 5, 6), np.uint8), append=True)
+    with bounded():
+        for entry in (volplot.load, volplot.readers.info):
+            with pytest.raises(ReaderError, match=r"two.tif holds 2 image series .*series=k"):
+                entry(path)
+        assert volplot.load(path, series=1).shape == (6, 5, 7)
+        with pytest.raises(ReaderError, match="has no series 2"):
+            volplot.load(path, series=2)
+
+
+def test_a_damaged_slice_in_a_dicom_folder_is_named_not_skipped(tmp_path):
+    import pydicom
+    from pydicom.dataset import FileMetaDataset
+    from pydicom.uid import ExplicitVRLittleEndian, generate_uid
+
+    folder = tmp_path / "ct"
+    folder.mkdir()
+    series = generate_uid()
+    for k in range(4):
+        ds = pydicom.Dataset()
+        ds.file_meta = FileMetaDataset()
+        ds.file_meta.TransferSyntaxUID = ExplicitVRLittleEndian
+        ds.SOPClassUID, ds.SOPInstanceUID = "1.2.840.10008.5.1.4.1.1.2", generate_uid()
+        ds.file_meta.MediaStorageSOPClassUID = ds.SOPClassUID
+        ds.file_meta.MediaStorageSOPInstanceUID = ds.SOPInstanceUID
+        ds.SeriesInstanceUID, ds.Modality = series, "CT"
+        ds.Rows = ds.Columns = 4
+        ds.BitsAllocated, ds.BitsStored, ds.HighBit = 16, 16, 15
+        ds.PixelRepresentation, ds.SamplesPerPixel = 0, 1
+        ds.PhotometricInterpretation = "MONOCHROME2"
+        ds.ImagePositionPatient, ds.ImageOrientationPatient = [0, 0, float(k)], [1, 0, 0, 0, 1, 0]
+        ds.PixelSpacing = [1, 1]
+        ds.PixelData = np.full((4, 4), k, np.uint16).tobytes()
+        ds.save_as(folder / f"im{k}.dcm", enforce_file_format=True)
+    (folder / "notes.txt").write_text("a note: skipped")
+    assert volplot.load(folder).shape == (4, 4, 4)
+    data = (folder / "im3.dcm").read_bytes()
+    (folder / "im3.dcm").write_bytes(data[:140])  # the edge slice, truncated
+    with bounded(), pytest.raises(ReaderError, match=r"im3.dcm: a damaged DICOM file in .*ct"):
+        volplot.load(folder)
