@@ -35,7 +35,32 @@ def _series(tif, path, series: int | None):
         series = 0
     if not 0 <= int(series) < n:
         raise ReaderError(f"{path} has no series {series}; it holds {n} (0 … {n - 1})")
-    return tif.series[int(series)]
+    chosen = tif.series[int(series)]
+    _check_complete(tif, chosen, path)
+    return chosen
+
+
+def _check_complete(tif, series, path) -> None:
+    """A truncated file: its pages' pixel data (or the pages themselves) end past the end
+    of the file, which tifffile reads as zeros or drops with a log message."""
+    size = tif.filehandle.size
+    if getattr(series, "dataoffset", None) is not None:  # one contiguous block (ImageJ)
+        end = int(series.dataoffset) + int(series.nbytes)
+        if end > size:
+            raise ReaderError(f"{path} is truncated: its pixels end at byte {end}, the file "
+                              f"at {size}")
+        return
+    pages = [p for p in series.pages if p is not None]
+    expected = int(np.prod(series.shape[:-2])) if len(series.shape) > 2 else 1
+    if len(pages) < expected and not series.is_multifile:
+        raise ReaderError(f"{path} is truncated: {len(pages)} of its {expected} pages are in "
+                          "the file")
+    for k, page in enumerate(pages):
+        offsets, counts = getattr(page, "dataoffsets", ()), getattr(page, "databytecounts", ())
+        end = max((o + c for o, c in zip(offsets, counts)), default=0)
+        if end > size:
+            raise ReaderError(f"{path} is truncated: page {k}'s pixels end at byte {end}, the "
+                              f"file at {size}")
 
 
 def load(path, channel: int | None = None, series: int | None = None, **options) -> list:

@@ -89,18 +89,34 @@ def _read(path):
 
 
 def _check_legacy_size(path, mesh) -> None:
-    """Legacy binary readers fill a truncated file with garbage silently: refuse files
-    smaller than the arrays they claim."""
+    """Legacy readers fill a truncated file with garbage (binary) or leftovers (ASCII)
+    silently: refuse a binary file shorter than its header plus the arrays it claims, and
+    an ASCII file with fewer numbers than its arrays hold."""
     with open(path, "rb") as f:
-        head = f.read(256).split(b"\n")
-    if not head[0].startswith(b"# vtk DataFile") or len(head) < 3 or \
-            head[2].strip().upper() != b"BINARY":
+        block = f.read(4096)
+    head = block.split(b"\n")
+    if not head[0].startswith(b"# vtk DataFile") or len(head) < 3:
         return
-    claimed = sum(np.asarray(mesh[k]).nbytes for k in mesh.array_names)
+    arrays = [np.asarray(mesh[k]) for k in mesh.array_names]
     size = path.stat().st_size
-    if claimed > size:
-        raise ReaderError(f"{path} is truncated: {size} bytes, but its arrays need at least "
-                          f"{claimed}")
+    if head[2].strip().upper() == b"BINARY":
+        first = block.find(b"LOOKUP_TABLE")
+        start = block.find(b"\n", first) + 1 if first >= 0 else 0  # the first array's bytes
+        claimed = start + sum(a.nbytes for a in arrays)
+        if claimed > size:
+            raise ReaderError(f"{path} is truncated: {size} bytes, but its header and arrays "
+                              f"need at least {claimed}")
+        return
+    needed = sum(a.size for a in arrays)
+    text = path.read_bytes()
+    first = text.find(b"LOOKUP_TABLE")
+    if first < 0:
+        return
+    numbers = sum(1 for tok in text[text.find(b"\n", first) + 1:].split()
+                  if tok[:1].isdigit() or tok[:1] in b"-+.")
+    if numbers < needed:
+        raise ReaderError(f"{path} is truncated: it holds {numbers} numbers after its header, "
+                          f"but its arrays need {needed}")
 
 
 def _regular(mesh, path, resolution):

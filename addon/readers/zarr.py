@@ -35,8 +35,10 @@ from ._common import (
 
 def load(path, array: str | None = None, order: str = "zyx", level: int = 0,
          channel: int | None = None, **options) -> list:
-    """Volumes of one zarr array (one per frame), lazily read."""
+    """Volumes of one zarr array (one per frame), lazily read; missing chunks (which zarr
+    reads as the fill value) are warned about."""
     arr, geo = _open(path, array, order, level, channel)
+    _warn_missing_chunks(arr, path)
     fixed, time = geo.pop("fixed"), geo.pop("time")
     axes, prov = geo.pop("axes"), geo.pop("provenance")
     keys = [{**fixed, **f} for f in frame_keys(arr.shape, time)]
@@ -53,6 +55,17 @@ def info(path, array: str | None = None, order: str = "zyx", level: int = 0,
     return describe(path, "zarr", [arr.shape[a] for a in geo["axes"]], arr.dtype,
                     geo["spacing"], geo["origin"], geo["units"], **geo["provenance"],
                     frames=None if time is None else arr.shape[time])
+
+
+def _warn_missing_chunks(arr, path) -> None:
+    stored, total = arr.nchunks_initialized, arr.nchunks
+    if stored < total:
+        import warnings
+
+        warnings.warn(f"{path}: {total - stored} of {total} chunks of {arr.name or 'the array'}"
+                      f" are missing from the store; zarr reads them as the fill value "
+                      f"{arr.fill_value!r} (an unfinished write or a partial copy?)",
+                      stacklevel=3)
 
 
 def _open(path, array, order, level, channel):

@@ -231,3 +231,45 @@ def test_a_damaged_slice_in_a_dicom_folder_is_named_not_skipped(tmp_path):
     (folder / "im3.dcm").write_bytes(data[:140])  # the edge slice, truncated
     with bounded(), pytest.raises(ReaderError, match=r"im3.dcm: a damaged DICOM file in .*ct"):
         volplot.load(folder)
+
+
+def test_missing_zarr_chunks_are_warned_about(tmp_path):
+    import zarr
+
+    z = zarr.open(str(tmp_path / "part.zarr"), mode="w", shape=(8, 8, 8), chunks=(4, 8, 8),
+                  dtype="f4", fill_value=0)
+    z[:4] = 1.0  # the second chunk was never written
+    with bounded(), pytest.warns(UserWarning, match="1 of 2 chunks .* are missing"):
+        v = volplot.load(tmp_path / "part.zarr")
+    assert v.array().sum() == 4 * 8 * 8
+
+
+@pytest.mark.parametrize("binary", [True, False])
+def test_a_truncated_legacy_vtk_file_is_refused(tmp_path, binary):
+    import pyvista as pv
+
+    grid = pv.ImageData(dimensions=(10, 10, 10))
+    grid.point_data["v"] = np.arange(1000, dtype=np.float32) + 1
+    whole = tmp_path / "whole.vtk"
+    grid.save(whole, binary=binary)
+    data = whole.read_bytes()
+    cut = tmp_path / "cut.vtk"
+    cut.write_bytes(data[:len(data) // 2])
+    assert volplot.load(whole).array().min() == 1.0
+    with bounded(), pytest.raises(ReaderError, match="cut.vtk is truncated"):
+        volplot.load(cut)
+
+
+def test_a_truncated_tiff_is_refused_and_a_whole_one_read_exactly(tmp_path):
+    import tifffile
+
+    a = np.arange(7 * 64 * 64, dtype=np.uint16).reshape(7, 64, 64)
+    tifffile.imwrite(tmp_path / "s.tif", a)
+    data = (tmp_path / "s.tif").read_bytes()
+    (tmp_path / "cut.tif").write_bytes(data[:len(data) - 3000])  # into the pixels
+    with bounded():
+        for entry in (volplot.load, volplot.readers.info):
+            with pytest.raises(ReaderError, match="cut.tif is truncated: its pixels end"):
+                entry(tmp_path / "cut.tif")
+        v = volplot.load(tmp_path / "s.tif")
+    assert np.array_equal(v.array(), a.transpose(2, 1, 0))
