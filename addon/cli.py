@@ -277,10 +277,13 @@ def _transfer_function(args, volume):
         import numpy as np
 
         return TransferFunction.labels(np.unique(volume.array()))
-    vmin, vmax = args.clim if args.clim else (None, None)
+    from .data_summary import robust_range, summarize, threshold
+
+    summary = summarize(volume)  # percentiles of the non-background, as plot() takes them
+    vmin, vmax = args.clim if args.clim else robust_range(summary)
+    below = threshold(volume, _value_or_percent(args.opacity_from), summary)
     return TransferFunction.from_colormap(args.cmap, vmin=vmin, vmax=vmax,
-                                          opacity=args.opacity,
-                                          opacity_from=_value_or_percent(args.opacity_from),
+                                          opacity=args.opacity, opacity_from=below,
                                           data=volume.array())
 
 

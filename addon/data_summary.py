@@ -82,6 +82,26 @@ def full_range(summary: dict) -> tuple[float, float]:
     return (lo, hi) if hi > lo else (lo, lo + 1.0)
 
 
+def threshold(volume, spec, summary: dict | None = None):
+    """A "transparent below" as a data value: a number is one already; a percentile
+    (``"60%"`` or ``"p60"``) is taken over the *non-background* voxels (60 % of the brain,
+    not of the brain and the empty box around it; ``summary``: the volume's, if made
+    already). None stays None.
+
+    >>> import numpy as np
+    >>> from volplot import Volume
+    >>> a = np.zeros((8, 8, 8), np.float32); a[:2] = np.arange(1, 129).reshape(2, 8, 8)
+    >>> threshold(Volume.from_array(a), "50%")  # the zeros (background) are left out
+    64.5
+    """
+    from .datastats import _percent
+
+    if spec is None:
+        return None
+    pct = _percent(spec)
+    return float(spec) if pct is None else percentile(summary or summarize(volume), pct)
+
+
 def dumps(summary: dict) -> str:
     """The summary as the JSON text stored on an object."""
     return json.dumps(summary, separators=(",", ":"))

@@ -242,7 +242,8 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
          **volume_options) -> Plot:
     """Plot an array, expression, callable, Volume or file in the current Blender scene.
 
-    ``cmap``, ``opacity``, ``opacity_from`` (transparent below this value or percentile,
+    ``cmap``, ``opacity``, ``opacity_from`` (transparent below this value or percentile of
+    the non-background voxels,
     e.g. ``"60%"``) and ``clim`` (value range, default robust percentiles) build the
     transfer function; without ``opacity`` it is the default look (volplot.look: opacity
     t³, unit distance from the visible thickness, so the colormap's top shows).
@@ -325,7 +326,13 @@ def _transfer_function(volume: Volume, cmap, opacity, opacity_from, clim,
                        unit_distance) -> TransferFunction:
     if isinstance(cmap, TransferFunction):
         return cmap
-    vmin, vmax = clim if clim is not None else (None, None)
+    from .data_summary import robust_range, summarize, threshold
+
+    # percentiles of the non-background voxels (the brain, not the empty box around it),
+    # as the UI's panel takes them
+    summary = summarize(volume)
+    opacity_from = threshold(volume, opacity_from, summary)
+    vmin, vmax = clim if clim is not None else robust_range(summary)
     if opacity is None:  # the default look (volplot.look)
         tf = default_transfer_function(volume, cmap, vmin, vmax, opacity_from)
         return tf.replace(unit_distance=unit_distance) if unit_distance else tf

@@ -27,3 +27,15 @@ def test_samples_zero_is_refused_before_rendering(empty_scene):
     p = volplot.plot(E, shape=(8, 8, 8), resolution=(16, 16))
     with pytest.raises(volplot.VolplotError, match="samples must be a whole number ≥ 1"):
         p.render("preview", samples=0)
+
+
+def test_a_percentile_threshold_counts_the_data_not_the_empty_box(empty_scene):
+    """opacity_from="60%" on a brain-like volume (mostly background zeros) is the 60th
+    percentile of the brain's voxels, not the background value (which did nothing)."""
+    import numpy as np
+
+    a = np.zeros((32, 32, 32), np.float32)
+    a[12:20, 12:20, 12:20] = np.linspace(1, 100, 512).reshape(8, 8, 8)
+    p = volplot.plot(a, opacity="linear", opacity_from="60%", resolution=(16, 16))
+    want = float(np.percentile(a[a != 0], 60))
+    assert float(p.tf.evaluate(want - 1)[1]) == 0.0 and float(p.tf.evaluate(want + 5)[1]) > 0
