@@ -493,8 +493,8 @@ def step_check():
     """Check Against Reference to the end; Blender keeps drawing meanwhile (timer ticks);
     an image editor shows Cycles | reference | difference."""
     obj = state["volume"]
-    with override():
-        returned = sorted(bpy.ops.volplot.check_render())
+    with override():  # 512 px: the reference takes long enough to see Blender keep going
+        returned = sorted(bpy.ops.volplot.check_render(max_side=512))
     shots = {}
 
     def midway(ticks):

@@ -133,7 +133,7 @@ def test_check_runs_without_freezing_cancels_cleanly_and_shows_its_images(sessio
     assert check["returned"] == ["RUNNING_MODAL"] and check["ticks"] >= 2, check
     assert check["seconds"] is not None and check["image"], check
     assert check["editors"] == ["volplot check: mni_t1"], check
-    assert check["numbers"]["size"] == [256, 144] and check["numbers"]["rmse"] < 0.01, check
+    assert check["numbers"]["size"] == [512, 288] and check["numbers"]["rmse"] < 0.01, check
 
 
 def test_export_figure_writes_pdf_and_png_with_sidecars(session):
