@@ -43,13 +43,13 @@ class VOLPLOT_OT_check_render(bpy.types.Operator, BackgroundTask):
         def prepare():
             plot = volplot.Plot.from_object(obj, context.scene)
             cycles, camera = plot.check_render(background, self.max_side)
-            return plot, cycles, plot.reference_job(background, camera=camera,
-                                                    **plot.check_options())
+            return cycles, plot.reference_job(background, camera=camera,
+                                              **plot.check_options())
 
         prepared = guarded(self, prepare)
         if isinstance(prepared, set):
             return prepared
-        plot, cycles, job = prepared
+        cycles, job = prepared
 
         def finish(context, reference):
             return self._show(context, obj, cycles, reference, background)

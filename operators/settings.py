@@ -122,13 +122,16 @@ def _match_swatch(s) -> None:
         s.cmap_pick = s.cmap
 
 
+#: The properties that mirror a TFSettings field of the same name (classes aside).
+_TF_FIELDS = ("source", "cmap", "reverse", "vmin", "vmax", "scale", "linthresh", "opacity",
+              "strength", "below", "below_value", "below_percentile", "unit_distance",
+              "preset", "label_alpha")
+
+
 def as_settings(s) -> tf_settings.TFSettings:
     """The library's TFSettings of a property group."""
     return tf_settings.TFSettings(
-        source=s.source, cmap=s.cmap, reverse=s.reverse, vmin=s.vmin, vmax=s.vmax,
-        scale=s.scale, linthresh=s.linthresh, opacity=s.opacity, strength=s.strength,
-        below=s.below, below_value=s.below_value, below_percentile=s.below_percentile,
-        unit_distance=s.unit_distance, preset=s.preset, label_alpha=s.label_alpha,
+        **{name: getattr(s, name) for name in _TF_FIELDS},
         classes=[tf_settings.LabelClass(c.value, c.name, tuple(c.color), c.visible)
                  for c in s.classes])
 
@@ -137,9 +140,7 @@ def fill(obj, settings: tf_settings.TFSettings) -> None:
     """Set ``obj``'s properties from TFSettings (no rebuild)."""
     s = obj.volplot_settings
     with quiet():
-        for name in ("source", "cmap", "reverse", "vmin", "vmax", "scale", "linthresh",
-                     "opacity", "strength", "below", "below_value", "below_percentile",
-                     "unit_distance", "preset", "label_alpha"):
+        for name in _TF_FIELDS:
             setattr(s, name, getattr(settings, name))
         _match_swatch(s)
         s.classes.clear()
