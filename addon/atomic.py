@@ -18,6 +18,7 @@ import errno
 import os
 import secrets
 import shutil
+import stat
 from contextlib import contextmanager, suppress
 from pathlib import Path
 
@@ -41,6 +42,7 @@ def replacing(path, check=None):
     and the cause.
     """
     path = Path(os.path.realpath(path))  # through symbolic links: the link stays a link
+    _check_target(path)
     if not os.access(path.parent, os.W_OK):
         raise WriteError(f"cannot write {path}: {path.parent} is not writable "
                          f"({_cause(path.parent)}); choose another folder")
@@ -73,6 +75,28 @@ def replacing(path, check=None):
     finally:  # a folder that refuses the clean-up must not hide the real error
         with suppress(OSError):
             tmp.unlink(missing_ok=True)
+
+
+def _check_target(path: Path) -> None:
+    """Refuse a target that is a folder, or whose folder is missing, a file, or out of this
+    user's reach."""
+    folder = path.parent
+    if os.path.isdir(path):
+        raise WriteError(f"cannot write {path}: it is a folder; give a file name, such as "
+                         f"{path / ('out' + (path.suffix or '.vdb'))}")
+    try:
+        mode = os.stat(folder).st_mode
+    except FileNotFoundError:
+        what = "does not exist; create it first or choose another"
+    except NotADirectoryError:
+        what = "is inside a file, not a folder; choose another"
+    except PermissionError:
+        what = "cannot be reached (permission denied); choose a folder of your own"
+    else:
+        if stat.S_ISDIR(mode):
+            return
+        what = "is a file, not a folder; choose another"
+    raise WriteError(f"cannot write {path}: the folder {folder} {what}")
 
 
 def incomplete(path) -> WriteError:

@@ -56,11 +56,14 @@ def _vec3(v, what: str) -> tuple[float, float, float]:
 
 
 def _unit(v, what: str) -> np.ndarray:
+    """``v`` scaled to length 1, first by its largest component (so that the squares of very
+    small or very large components neither underflow nor overflow)."""
     a = np.asarray(v, float)
-    n = float(np.linalg.norm(a))
-    if not n > 1e-300:
+    big = float(np.abs(a).max())
+    if not big > 1e-300:
         raise CameraError(f"{what} has zero length; give two distinct points / a direction")
-    return a / n
+    a = a / big
+    return a / np.linalg.norm(a)
 
 
 @dataclass
@@ -111,6 +114,7 @@ class Camera:
                 raise CameraError(f"{name} must be positive, got {getattr(self, name)!r}")
         if not self.clip_end > self.clip_start:
             raise CameraError(f"clip_end {self.clip_end} must exceed clip_start {self.clip_start}")
+        self.rotation()  # a camera at its target, or with up along the view, is refused now
 
     # ------------------------------------------------------------------ orientation
     @property
@@ -121,8 +125,8 @@ class Camera:
     def rotation(self) -> np.ndarray:
         """3×3 camera→world rotation: columns right (+X), up (+Y), back (+Z)."""
         f = self.forward
-        right = np.cross(f, self.up)
-        if np.linalg.norm(right) < 1e-12 * max(np.linalg.norm(self.up), 1e-300):
+        right = np.cross(f, _unit(self.up, "up"))
+        if np.linalg.norm(right) < 1e-12:
             raise CameraError(f"up {self.up} is parallel to the view direction {tuple(f)}; "
                               "choose another up vector")
         right = _unit(right, "right")

@@ -225,7 +225,14 @@ class Raycaster:
                                    "'transparent'")
             bg = np.zeros(3)
         else:
-            bg = np.broadcast_to(np.asarray(background, float), (3,))
+            bg = np.asarray(background, float)
+            if bg.shape not in ((), (3,)) or not np.all(np.isfinite(bg)):
+                raise VolplotError(f"background {background!r} must be an RGB triple (or one "
+                                   "grey level), or 'transparent'")
+            bg = np.broadcast_to(bg, (3,))
+        if workers is not None and not (isinstance(workers, int) and workers >= 1):
+            raise VolplotError(f"workers={workers!r} must be a whole number ≥ 1, or None for "
+                               "all cores")
         thr = 1.0 if early_termination is None else float(early_termination)
         if not 0 < thr <= 1:
             raise VolplotError(f"early_termination {early_termination!r} must be in (0, 1]")
@@ -447,8 +454,9 @@ class Raycaster:
         hq = h.astype(np.float32)
         ids = np.arange(n_rays)
         k = np.zeros(n_rays, np.int32)
-        with np.errstate(divide="ignore"):
-            inv = np.where(dp != 0, 1.0 / dp, np.float32(1e30))  # for skipping
+        # for skipping: 1/dp cut to ±1e30 (that of a subnormal dp overflows to inf)
+        with np.errstate(divide="ignore", over="ignore"):
+            inv = np.clip(np.where(dp != 0, 1.0 / dp, np.float32(1e30)), -1e30, 1e30)
         skip = self.blocks is not None
         if skip:  # start in the first non-empty block; cull the rays that meet none
             k = self._enter(p0, dp, inv, steps)
@@ -528,7 +536,8 @@ class Raycaster:
     def _exit_steps(self, q, b, r, inv):
         """Steps from the samples q (3, N) in block b to the first sample past the cube of
         blocks within reach r > 0 of b, shrunk by a margin far above the rounding of q:
-        every sample skipped has σ = 0. inv: 1/step per axis (1e30 where the step is 0)."""
+        every sample skipped has σ = 0. inv: 1/step per axis, cut to ±1e30 (1e30 where the step
+        is 0): a smaller |inv| only skips less."""
         side = np.where(inv > 0, b + r, b - r + 1)  # the block face the ray leaves through
         t = np.multiply(side, np.float32(_BLOCK), dtype=np.float32)
         t -= q

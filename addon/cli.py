@@ -120,7 +120,7 @@ def _first_render(args):
 def _job(args, out: Path, volume=None):
     """The volume and recipe the arguments describe (``volume``: already read, such as a
     time series' first frame; its provenance then names the input)."""
-    from . import framing, render_job
+    from . import framing, label_maps, render_job
     from .render_settings import preset
     from .volume import as_volume
 
@@ -131,6 +131,7 @@ def _job(args, out: Path, volume=None):
     if volume is None:
         volume = as_volume(args.input, frame=args.frame, **sampling, **options)
     tf = _transfer_function(args, volume)
+    volume = label_maps.reconcile(volume, tf)
     size = _size(args.size)
     views = args.views.split(",") if args.views else [args.view]
     cameras = [framing.frame(volume, tf, view=v, projection=args.projection, resolution=size,
@@ -274,9 +275,9 @@ def _transfer_function(args, volume):
     if args.tf:
         return TransferFunction.from_json(Path(args.tf))
     if args.labels or volume.is_labels:
-        import numpy as np
+        from .label_maps import label_transfer_function
 
-        return TransferFunction.labels(np.unique(volume.array()))
+        return label_transfer_function(volume)
     from .data_summary import robust_range, summarize, threshold
 
     summary = summarize(volume)  # percentiles of the non-background, as plot() takes them
@@ -348,7 +349,8 @@ def parser() -> argparse.ArgumentParser:
     """The argument parser (one sub-command per job)."""
     top = _Parser(prog="volplot", description=__doc__.splitlines()[0],
                   epilog="--verbose anywhere shows Blender's own output; --quiet hides the "
-                  "progress bars (shown on a terminal only)")
+                  "progress bars (shown on a terminal only); --debug shows the traceback of "
+                  "an error")
     sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
     d = sub.add_parser("demo", help="render the demo figure from built-in data")
     d.add_argument("--out", default="out/demo.png", help="PNG to write (default out/demo.png)")
@@ -503,6 +505,8 @@ def main(argv=None) -> int:
         if flag in argv:
             os.environ[variable] = "1"
             argv = [a for a in argv if a != flag]
+    debug = "--debug" in argv
+    argv = [a for a in argv if a != "--debug"]
     args = parser().parse_args(argv)
     for name, value in vars(args).items():  # "~/data/ct.nii" as the shell would mean it
         if isinstance(value, str) and value.startswith("~"):
@@ -510,6 +514,18 @@ def main(argv=None) -> int:
     try:
         status = args.run(args)
     except VolplotError as exc:
+        if debug:
+            raise
         print(f"volplot: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("volplot: interrupted; files being written were left as they were",
+              file=sys.stderr)
+        return 130
+    except Exception as exc:  # a bug in volplot: one line, the traceback on request
+        if debug:
+            raise
+        print(f"volplot: internal error ({type(exc).__name__}: {exc}); run again with --debug "
+              "for the traceback and report it", file=sys.stderr)
+        return 1
     return int(status or 0)

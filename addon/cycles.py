@@ -61,6 +61,7 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
     paths = [Path(p) for p in paths]
     for path in paths:
         _format(path)
+        _make_folder(path)
     settings = _resolve(settings, resolution, samples, changes)
     if scene.camera is None:
         raise RenderError("the scene has no camera; call volplot.scene.set_camera first")
@@ -145,7 +146,6 @@ def _save(scene, settings: RenderSettings, path: Path, rgba, from_array: bool) -
     fmt = _format(path)
     depth = "32" if fmt == "OPEN_EXR" else ("16" if settings.color_depth == "16" else "8")
     _set_output(scene, fmt, depth)
-    path.parent.mkdir(parents=True, exist_ok=True)
     h, w = rgba.shape[:2]
     image = _image_of(rgba) if from_array else bpy.data.images["Render Result"]
     try:
@@ -158,6 +158,16 @@ def _save(scene, settings: RenderSettings, path: Path, rgba, from_array: bool) -
         if from_array:
             bpy.data.images.remove(image)
     return path
+
+
+def _make_folder(path: Path) -> None:
+    """Make the folder of an output path before the render (a file in the way, or a folder
+    that cannot be made, is an error now rather than after minutes of rendering)."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise WriteError(f"cannot write {path}: its folder {path.parent} cannot be made "
+                         f"({exc.strerror or exc}); choose another path") from None
 
 
 def _image_of(rgba):

@@ -5,8 +5,8 @@ the target, because some writers do not report a full disk: OpenVDB's ``write`` 
 normally after the disk filled up, leaving a truncated file. Each check reads a few
 kilobytes, not the voxels or pixels:
 
-- ``.vdb``: the header and each grid's descriptor; the last grid must end where the file
-  ends (OpenVDB records every grid's end offset after writing it).
+- ``.vdb``: the header, each grid's descriptor and metadata; the last grid must end where
+  the file ends (OpenVDB records every grid's end offset after writing it).
 - ``.png``: the IHDR size and the closing IEND chunk.
 - ``.exr`` (single-part scan lines, as Blender writes them): the data window and the last
   chunk of the offset table, which must end where the file ends.
@@ -48,7 +48,11 @@ class _ShortFileError(Exception):
 
 
 def _reader(f):
+    size = os.fstat(f.fileno()).st_size
+
     def take(n: int) -> bytes:
+        if n > size:  # a garbage length: never allocate it
+            raise _ShortFileError
         b = f.read(n)
         if len(b) != n:
             raise _ShortFileError
@@ -67,7 +71,7 @@ def check_vdb(path, names=None) -> None:
             take = _reader(f)
             u32 = lambda: struct.unpack("<I", take(4))[0]  # noqa: E731
             text = lambda: take(u32()).decode("utf-8", "replace")  # noqa: E731
-            magic, _version, _major, _minor = struct.unpack("<qIII", take(20))
+            magic, version, _major, _minor = struct.unpack("<qIII", take(20))
             if magic != _VDB_MAGIC:
                 raise _ShortFileError
             take(1 + 36)  # has-grid-offsets flag, UUID
@@ -82,6 +86,12 @@ def check_vdb(path, names=None) -> None:
                 if not 0 < grid_pos <= block_pos <= end <= size:
                     raise _ShortFileError
                 found.append(name)
+                if version >= 222:  # the grid's compression flags, then its metadata
+                    f.seek(grid_pos + 4)
+                    for _ in range(u32()):
+                        text(), text(), take(u32())
+                    if f.tell() > block_pos:
+                        raise _ShortFileError
                 f.seek(end)
     except (_ShortFileError, struct.error, OSError):
         raise incomplete(path) from None

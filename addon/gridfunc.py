@@ -21,7 +21,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from .budget import check_voxels
-from .errors import VolumeError
+from .errors import VolplotError, VolumeError
 
 #: output bytes per slab: small enough for f's temporaries to stay in cache (4-8 MiB measured
 #: fastest on two cores with 2 MiB of L2 each; see bench/bench_expression.py --slabs)
@@ -67,6 +67,8 @@ def evaluate_on_grid(f: Callable, bounds: Bounds, shape, dtype=np.float32,
 def evaluate_into(f: Callable, out: np.ndarray, bounds: Bounds, threads: int | None = None,
                   slab_bytes: int = DEFAULT_SLAB_BYTES) -> np.ndarray:
     """Like :func:`evaluate_on_grid`, writing into the float array ``out`` (returned)."""
+    if not callable(f):
+        raise VolumeError(f"f must be a function f(x, y, z), got {_describe(f)}")
     if not isinstance(out, np.ndarray) or out.ndim != 3 or out.dtype.kind != "f":
         raise VolumeError(f"out must be a 3-D floating-point numpy array, got {_describe(out)}")
     workers = _check_positive((os.cpu_count() or 1) if threads is None else threads, "threads")
@@ -99,7 +101,15 @@ def _slabs(shape: tuple[int, int, int], itemsize: int, slab_bytes: int,
 
 def _fill(f: Callable, dest: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> None:
     """Evaluate ``f`` on one slab and write it into ``dest``, checking what f returned."""
-    value = f(x, y, z)
+    try:
+        value = f(x, y, z)
+    except VolplotError:
+        raise
+    except Exception as exc:  # the user's code: name it, keep its traceback as the cause
+        name = getattr(f, "__qualname__", type(f).__name__)
+        raise VolumeError(f"the function {name} raised {type(exc).__name__}: {exc} (called as "
+                          f"f(x, y, z) with x, y, z of shapes {x.shape}, {y.shape}, {z.shape})"
+                          ) from exc
     array = _real_array(value, dest.shape)
     if array is None:
         raise VolumeError(

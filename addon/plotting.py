@@ -17,6 +17,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
+from . import label_maps
 from .camera import Camera
 from .cycles import RenderResult, render
 from .errors import SceneError
@@ -28,6 +29,8 @@ from .scene import (
     add_key_light,
     add_to_scene,
     camera_frame,
+    check_clip_box,
+    check_clip_planes,
     grid_path,
     new_scene,
     read_camera,
@@ -103,6 +106,22 @@ class Plot:
             samples = samples or max(preset_settings(preset).samples, LIT_SAMPLES)
         return render(preset, scene=self.scene, resolution=resolution, samples=samples,
                       paths=paths, **changes)
+
+    def remove(self) -> None:
+        """Delete the plot from Blender: its object, and the volume data and materials no
+        one else uses (what File ▸ Clean Up would purge later). Blender itself keeps each
+        grid file it rendered loaded until it quits (docs/robustness.md)."""
+        obj, self.object = self.object, None
+        if obj is None:
+            return
+        data = obj.data
+        materials = [m for m in data.materials if m is not None]
+        bpy.data.objects.remove(obj)
+        if data.users == 0:
+            bpy.data.volumes.remove(data)
+        for mat in materials:
+            if mat.users == 0:
+                bpy.data.materials.remove(mat)
 
     def save(self, path) -> Path:
         """Save the Blender file to ``path`` (.blend) so that it keeps working when its
@@ -260,7 +279,10 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
     leaves the scene (and the window's scene) as it was.
     """
     volume = as_volume(source, bounds=bounds, shape=shape, frame=frame, **volume_options)
+    check_clip_box(clip_box, volume)
+    clip_planes = check_clip_planes(clip_planes)
     tf = _transfer_function(volume, cmap, opacity, opacity_from, clim, unit_distance)
+    volume = label_maps.reconcile(volume, tf)
     volume = with_required_fields(volume, tf)
     ud = float(unit_distance or tf.unit_distance or volume.default_unit_distance)
     camera = frame_view(volume, tf, view, projection, margin, resolution, clip_planes,
@@ -326,6 +348,8 @@ def _transfer_function(volume: Volume, cmap, opacity, opacity_from, clim,
                        unit_distance) -> TransferFunction:
     if isinstance(cmap, TransferFunction):
         return cmap
+    if volume.is_labels and opacity is None and clim is None:
+        return label_maps.label_transfer_function(volume, None if cmap == "viridis" else cmap)
     from .data_summary import robust_range, summarize, threshold
 
     # percentiles of the non-background voxels (the brain, not the empty box around it),

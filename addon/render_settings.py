@@ -16,6 +16,23 @@ from numbers import Integral, Real
 from .errors import RenderError
 
 
+def _rgb(value) -> bool:
+    """Three finite, non-negative numbers."""
+    try:
+        return len(value) == 3 and all(isinstance(c, Real) and 0 <= c < float("inf")
+                                       for c in value)
+    except TypeError:
+        return False
+
+
+#: Blender's largest image side, and the values Cycles accepts for the named settings.
+MAX_SIDE = 65536
+_FILTERS = ("GAUSSIAN", "BLACKMAN_HARRIS", "BOX")
+_FORMATS = ("OPEN_EXR", "PNG", "TIFF")
+_DEPTHS = ("8", "16", "32")
+_DEVICES = (None, "CPU", "GPU")
+
+
 @dataclass(frozen=True)
 class RenderSettings:
     """Scene and Cycles settings for one kind of render."""
@@ -57,10 +74,19 @@ class RenderSettings:
             raise RenderError(f"max_side must be a whole number ≥ 1 or None, got "
                               f"{self.max_side!r}")
         if self.resolution is not None and not (
-                len(self.resolution) == 2 and all(isinstance(v, Integral) and v >= 1
+                len(self.resolution) == 2 and all(isinstance(v, Integral) and 1 <= v <= MAX_SIDE
                                                   for v in self.resolution)):
-            raise RenderError(f"resolution must be two whole numbers ≥ 1 (width, height), "
-                              f"got {self.resolution!r}")
+            raise RenderError(f"resolution must be two whole numbers from 1 to {MAX_SIDE} "
+                              f"(width, height; Blender's limit), got {self.resolution!r}")
+        for name, allowed in (("pixel_filter", _FILTERS), ("file_format", _FORMATS),
+                              ("color_depth", _DEPTHS), ("device", _DEVICES)):
+            if getattr(self, name) not in allowed:
+                raise RenderError(f"{name}={getattr(self, name)!r} is not one of "
+                                  f"{[a for a in allowed if a is not None]}")
+        bg = self.background
+        if bg != "transparent" if isinstance(bg, str) else not _rgb(bg):
+            raise RenderError(f"background={bg!r} must be three non-negative linear RGB values "
+                              "or 'transparent'")
 
     def with_(self, **changes) -> RenderSettings:
         """A copy with some settings changed (unknown names raise)."""

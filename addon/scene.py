@@ -305,6 +305,7 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     scene = scene or bpy.context.scene
     name = name or volume.name
     check_clip_box(clip_box, volume)
+    clip_planes = check_clip_planes(clip_planes)
     ud = float(unit_distance or getattr(tf, "unit_distance", None) or volume.default_unit_distance)
     volume = with_required_fields(volume, tf)
     path = grid_file(volume, folder)
@@ -343,8 +344,12 @@ def check_clip_box(clip_box, volume: Volume) -> None:
     keep some of the data's box; otherwise the plot would be empty without a word."""
     if clip_box is None:
         return
-    lo, hi = (np.asarray(c, float) for c in clip_box)
-    if lo.shape != (3,) or hi.shape != (3,) or not np.all(np.isfinite([lo, hi])):
+    try:
+        lo, hi = (np.asarray(c, float) for c in clip_box)
+        ok = lo.shape == hi.shape == (3,) and np.all(np.isfinite([lo, hi]))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
         raise SceneError(f"clip_box must be ((x0, y0, z0), (x1, y1, z1)), got {clip_box!r}")
     if np.any(lo >= hi):
         axis = "xyz"[int(np.argmax(lo >= hi))]
@@ -355,6 +360,27 @@ def check_clip_box(clip_box, volume: Volume) -> None:
         raise SceneError(f"the clip box {lo.tolist()} … {hi.tolist()} keeps nothing of the data "
                          f"({np.round(data_lo, 6).tolist()} … {np.round(data_hi, 6).tolist()}, "
                          "world units)")
+
+
+def check_clip_planes(planes) -> tuple:
+    """Clip planes as ``((point, unit normal), …)``; each must be two finite triples with a
+    non-zero normal (the side the normal points to is kept)."""
+    out = []
+    for k, plane in enumerate(planes or ()):
+        try:
+            point, normal = (np.asarray(v, float) for v in plane)
+            ok = point.shape == normal.shape == (3,) and np.all(np.isfinite([point, normal]))
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise SceneError(f"clip plane {k} must be ((x, y, z), (nx, ny, nz)): a point and a "
+                             f"normal, got {plane!r}")
+        length = float(np.linalg.norm(normal))
+        if not length > 0:
+            raise SceneError(f"clip plane {k} has a zero normal {normal.tolist()}; give the "
+                             "direction of the side to keep")
+        out.append((tuple(point.tolist()), tuple((normal / length).tolist())))
+    return tuple(out)
 
 
 def _scene_object(scene, name: str):
@@ -510,6 +536,10 @@ def add_key_light(direction=(-1.0, -0.5, -1.0), strength: float = 3.0, scene=Non
     """A sun lamp shining along ``direction`` (world), created or updated, for lit plots."""
     from mathutils import Vector
 
+    direction = np.asarray(direction, float)
+    if direction.shape != (3,) or not np.all(np.isfinite(direction)) or not direction.any():
+        raise SceneError(f"light={direction.tolist()} must be a non-zero direction (x, y, z): "
+                         "where the sunlight shines to")
     scene = scene or bpy.context.scene
     obj = _scene_role(scene, "key light")
     if obj is None:

@@ -141,7 +141,9 @@ class TransferFunction:
         if not (math.isfinite(vmin) and math.isfinite(vmax) and vmax > vmin):
             raise TransferFunctionError(f"need finite vmin < vmax, got {vmin}, {vmax}")
         self._check_choices()
-        if self.scale == "log" and (vmin <= 0 or min(cp[0], op[0]) <= 0):
+        # a colour field's stops are on its own linear axis, not the log one
+        first = op[0] if self.color_field is not None else min(cp[0], op[0])
+        if self.scale == "log" and (vmin <= 0 or first <= 0):
             raise TransferFunctionError(
                 f"a log scale needs vmin and every stop > 0 (vmin={vmin}, first stops "
                 f"{cp[0]}, {op[0]}); use scale='symlog' for data that reaches 0 or below"
@@ -443,6 +445,9 @@ class TransferFunction:
             lo, hi = data_range(data, percentile, positive=log)
             vmin = lo if vmin is None else vmin
             vmax = hi if vmax is None else vmax
+        if not float(vmin) < float(vmax):  # NaN fails too
+            raise TransferFunctionError(f"vmin={vmin!r} must be below vmax={vmax!r}: the value "
+                                        "range runs from vmin up to vmax")
         if isinstance(cmap, str):
             colors, label = get_colormap(cmap), cmap
         else:
@@ -462,7 +467,7 @@ class TransferFunction:
             start = (float(opacity_from) if pct is None
                      else float(np.percentile(_finite(data, log), pct)))
             t0 = float(np.clip(axis.normalize(start), 0.0, 1.0))
-            t = axis.normalize(op)
+            t = np.maximum(axis.normalize(op), 0.0)  # (sym)log scales round vmin to t < 0
             op = axis.denormalize(np.concatenate([[0.0, t0], t0 + t * (1 - t0)]))
             ov = np.concatenate([[0.0, 0.0], ov])
         return cls(positions, colors, op, ov, vmin, vmax, unit_distance=unit_distance,
@@ -607,7 +612,7 @@ class TransferFunction:
                                                              gradient["values"]),
                 color_field=d.get("color_field"), color_range=d.get("color_range"),
             )
-        except (KeyError, TypeError) as exc:
+        except (KeyError, TypeError, ValueError) as exc:
             raise TransferFunctionError(f"{source} lacks or mistypes {exc}") from None
         except TransferFunctionError as exc:
             raise TransferFunctionError(f"{source}: {exc}") from None

@@ -33,6 +33,8 @@ from .volume import Volume
 
 _MODULE = None
 METADATA_KEY = "volplot"
+#: The grid value types read as Volumes (vector grids are skipped).
+SCALAR_TYPES = ("float", "double", "int32", "int64", "bool")
 
 
 def openvdb_module():
@@ -149,10 +151,8 @@ def write_vdb(path, volume: Volume, tolerance: float = 0.0, overwrite: bool = Tr
     path = Path(path)
     if path.suffix.lower() != ".vdb":
         raise VDBError(f"{path}: OpenVDB files must end in .vdb")
-    if path.exists() and not overwrite:
+    if os.path.exists(path) and not overwrite:
         raise VDBError(f"{path} exists; pass overwrite=True to replace it")
-    if not path.parent.is_dir():
-        raise VDBError(f"{path.parent} is not a folder; create it first")
     grids = to_grids(volume, tolerance, shell)
     with replacing(path, check=lambda tmp: check_vdb(tmp, [g.name for g in grids])) as tmp:
         openvdb_module().write(str(tmp), grids=grids,
@@ -191,7 +191,7 @@ def read_vdb_all(path) -> dict[str, Volume]:
         raise VDBError(f"{path} is not a readable OpenVDB file ({exc})") from None
     out = {}
     for grid in grids:
-        if grid.valueTypeName not in ("float", "double", "int32", "int64", "bool"):
+        if grid.valueTypeName not in SCALAR_TYPES:
             continue
         out[grid.name] = _grid_to_volume(grid, path)
     if not out:
@@ -203,7 +203,8 @@ def vdb_info(path) -> list[dict]:
     """Per-grid metadata of a .vdb file without loading voxel data."""
     vdb = openvdb_module()
     try:
-        return [dict(g.metadata, name=g.name) for g in vdb.readAllGridMetadata(str(path))]
+        return [dict(g.metadata, name=g.name, value_type=g.valueTypeName)
+                for g in vdb.readAllGridMetadata(str(path))]
     except Exception as exc:
         raise VDBError(f"{path} is not a readable OpenVDB file ({exc})") from None
 
@@ -321,14 +322,24 @@ def _write_metadata(grid, volume: Volume, name: str) -> None:
         grid["value_min"], grid["value_max"] = (float(v) for v in volume.value_range)
 
 
+def saved_metadata(meta: dict, path, name: str) -> dict:
+    """volplot's own metadata of a grid (``{}`` for other writers' grids); a VDBError when
+    it is corrupt: not a JSON object, or a shape that is not three sizes ≥ 1."""
+    if METADATA_KEY not in meta:
+        return {}
+    try:
+        info = json.loads(meta[METADATA_KEY])
+        shape = [int(n) for n in info.get("shape", (1, 1, 1))]
+    except (ValueError, TypeError, AttributeError):
+        shape = []
+    if len(shape) != 3 or min(shape) < 1:
+        raise VDBError(f"{path}: grid {name!r} has corrupt volplot metadata")
+    return info
+
+
 def _grid_to_volume(grid, path: Path) -> Volume:
-    info = {}
     meta = grid.metadata
-    if METADATA_KEY in meta:
-        try:
-            info = json.loads(meta[METADATA_KEY])
-        except ValueError:
-            raise VDBError(f"{path}: grid {grid.name!r} has corrupt volplot metadata") from None
+    info = saved_metadata(meta, path, grid.name)
     if "shape" in info:
         lo = (0, 0, 0)
         shape = tuple(info["shape"])
@@ -337,6 +348,15 @@ def _grid_to_volume(grid, path: Path) -> Volume:
         shape = tuple(int(h - a + 1) for a, h in zip(lo, hi))
         if min(shape) < 1:
             raise VDBError(f"{path}: grid {grid.name!r} has no active voxels")
+    zero = np.asarray(grid.transform.indexToWorld((0.0, 0.0, 0.0)))
+    # row a: the world step of index axis a; volplot's own grids record their geometry
+    steps = np.array([grid.transform.indexToWorld(tuple(e)) for e in np.eye(3)]) - zero
+    unit = np.diag(steps).copy()
+    if "spacing" not in info and (np.any(unit <= 0) or np.abs(steps - np.diag(unit)).max()
+                                  > 1e-6 * np.abs(steps).max()):
+        raise VDBError(f"{path}: the transform of grid {grid.name!r} rotates, swaps or flips "
+                       f"its index axes (steps {steps.round(6).tolist()}); volplot reads "
+                       "axis-aligned grids with positive voxel sizes: resample it first")
     dtype = np.int32 if grid.valueTypeName.startswith("int") else np.float32
     check_voxels(shape, f"{path}: grid {grid.name!r}")
     arr = np.full(shape, grid.background, dtype)
@@ -344,8 +364,6 @@ def _grid_to_volume(grid, path: Path) -> Volume:
     if info.get("labels") and dtype != np.int32:  # labels stored in a float grid
         arr = arr.astype(np.int32)
     origin = np.asarray(grid.transform.indexToWorld(tuple(float(v) for v in lo)))
-    unit = np.asarray(grid.transform.indexToWorld((1.0, 1.0, 1.0))) - np.asarray(
-        grid.transform.indexToWorld((0.0, 0.0, 0.0)))
     vrange = info.get("value_range")
     if vrange is None:
         vrange = (float(arr.min()), float(arr.max()))

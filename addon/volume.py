@@ -323,6 +323,10 @@ def as_volume(source, bounds: Bounds | None = None, shape=None, frame: int | Non
     elif isinstance(source, (list, tuple)) and source and all(
             isinstance(v, Volume) for v in source):
         source = list(source)
+    elif source is None or np.ndim(source) == 0:
+        raise VolumeError(f"a plot needs a Volume, a 3-D array, a function f(x, y, z), an "
+                          f"expression string or a file path; got {type(source).__name__} "
+                          f"{source!r:.40}")
     else:
         source = Volume.from_array(source, **options)
     if isinstance(source, list):
@@ -520,14 +524,26 @@ def _check_shape(a) -> tuple[int, int, int]:
 
 
 def _slabs(a, shape, slab_bytes: int | None = None):
+    """``(i0, block)`` x-slabs of about ``slab_bytes`` (as float32). A chunked store (zarr,
+    HDF5) is cut at its chunk boundaries along x, so that each chunk is read once instead of
+    once per slab through it, unless a chunk-wide slab would exceed twice the size."""
+    budget = slab_bytes or SLAB_BYTES
     per_x = max(1, shape[1] * shape[2] * 4)
-    step = max(1, (slab_bytes or SLAB_BYTES) // per_x)
+    step = max(1, budget // per_x)
+    chunks = getattr(a, "chunks", None)  # [x, y, z] (LazyArray) or the store's own
+    cx = int(chunks[0]) if chunks else 0
+    if 1 < cx < shape[0] and step % cx and cx * per_x <= 2 * budget:
+        step = max(cx, step // cx * cx)
     for i0 in range(0, shape[0], step):
         yield i0, np.asarray(a[i0:i0 + step])
 
 
 def _triple(v, what: str, positive: bool = False) -> tuple[float, float, float]:
-    vals = np.broadcast_to(np.asarray(v, float), (3,)) if np.ndim(v) == 0 else np.asarray(v, float)
+    try:
+        vals = np.asarray(v, float)
+    except (TypeError, ValueError):
+        vals = np.full(1, np.nan)
+    vals = np.broadcast_to(vals, (3,)) if vals.ndim == 0 else vals
     if vals.shape != (3,) or not np.all(np.isfinite(vals)):
         raise VolumeError(f"{what} must be three finite numbers (x, y, z), got {v!r}")
     if positive and np.any(vals <= 0):

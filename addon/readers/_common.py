@@ -99,6 +99,9 @@ def parse_order(order: str, ndim: int, path) -> tuple[str, int | None, tuple[int
     """``order`` names the stored axes (for example 'zyx' or 'tzyx'); returns the full order,
     the time axis (or None) and, for x, y, z, the stored axis that holds it. A 3-letter order
     on 4-D data means a leading time axis."""
+    if ndim > 4:
+        raise ReaderError(f"{path}: {ndim}-D data; volplot reads 3-D volumes and 4-D time "
+                          "series (save one volume or one series as its own array)")
     order = str(order).lower()
     if len(order) == 3 and ndim == 4:
         order = "t" + order
@@ -124,7 +127,11 @@ def attr_geometry(attrs, order: str, path):
 
 
 def _by_axis(values, order: str, path) -> tuple[float, float, float]:
-    vals = [float(v) for v in np.ravel(values)]
+    try:
+        vals = [float(v) for v in np.ravel(values)]
+    except (TypeError, ValueError):
+        raise ReaderError(f"{path}: attribute value {values!r} is not a list of numbers (one "
+                          "per stored axis); pass spacing= and origin=") from None
     letters = order if len(vals) == len(order) else order.replace("t", "")
     if len(vals) != len(letters):
         raise ReaderError(f"{path}: attribute values {vals} do not match the stored axes "
@@ -237,6 +244,12 @@ class LazyArray:
         block = block[tuple(slice(None, None, -1) if r else slice(None) for r in reverse)]
         return block.reshape([n for w, n in enumerate(block.shape) if w not in squeeze])
 
+    @property
+    def chunks(self) -> tuple | None:
+        """The store's chunk shape in ``[x, y, z]`` (None when it is not chunked)."""
+        chunks = getattr(self.source, "chunks", None)
+        return tuple(int(chunks[a]) for a in self.axes) if chunks else None
+
     def __array__(self, dtype=None):
         return np.asarray(self[...], dtype=dtype)
 
@@ -271,19 +284,36 @@ def build(data, path, reader: str, *, spacing=None, origin=None, units: str = ""
         if opts.get(key) is not None:
             prov[f"{key}_in_file"] = None if value is None else _plain(value)
             geometry[key] = opts[key]
+    for key in ("spacing", "origin"):
+        _check_triple(path, key, geometry[key], given=opts.get(key) is not None)
     spacing = geometry["spacing"] if geometry["spacing"] is not None else (1.0, 1.0, 1.0)
-    if np.any(np.asarray(spacing, float) <= 0):
-        raise ReaderError(f"{path}: the file gives spacing {_plain(spacing)}; pass "
-                          "spacing=(sx, sy, sz)")
     with reading(path, reader):
         vol = Volume.from_array(
-            data, spacing=spacing, origin=geometry["origin"] or (0.0, 0.0, 0.0),
+            data, spacing=spacing,
+            origin=geometry["origin"] if geometry["origin"] is not None else (0.0, 0.0, 0.0),
             name=opts.get("name") or name or "density", units=geometry["units"] or "",
             nan=opts.get("nan"), labels=bool(opts.get("labels", False)), provenance=prov,
             background=opts["background"] if opts.get("background") is not None else background)
         for field_name, values in (fields or {}).items():
             vol = vol.with_field(field_name, values)
     return vol
+
+
+def _check_triple(path, key: str, value, given: bool) -> None:
+    """Refuse a spacing or origin (the file's, or the caller's if ``given``) that is not
+    three finite numbers (spacing: all positive)."""
+    if value is None:
+        return
+    try:
+        v = np.asarray(value, float)
+        ok = v.shape == (3,) and np.all(np.isfinite(v)) and (key == "origin" or np.all(v > 0))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        what = "three positive numbers" if key == "spacing" else "three finite numbers"
+        where = f"{key}={value!r} is" if given else f"the file gives {key} {_plain(value)},"
+        raise ReaderError(f"{path}: {where} not {what}; pass {key}="
+                          f"{'(sx, sy, sz)' if key == 'spacing' else '(x, y, z)'}")
 
 
 def describe(path, reader: str, shape, dtype, spacing=None, origin=None, units: str = "",
@@ -299,5 +329,8 @@ def describe(path, reader: str, shape, dtype, spacing=None, origin=None, units: 
 
 
 def _plain(value):
-    arr = np.asarray(value)
+    try:
+        arr = np.asarray(value)
+    except ValueError:  # ragged
+        return value
     return arr.tolist() if arr.ndim else arr.item()

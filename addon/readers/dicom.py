@@ -20,10 +20,12 @@ Hounsfield units for CT. ``Volume.units`` is the world length unit ("mm"); the v
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 
+from ..budget import check_voxels
 from ..errors import ReaderError
 from ._common import (
     axis_aligned,
@@ -43,6 +45,7 @@ def load(path, series: str | None = None, oblique: str = "refuse", **options) ->
     order, (axes, flips, spacing, origin, notes) = _geometry(slices, path, oblique)
     slices = [slices[i] for i in order]
     with reading(path, "DICOM"):
+        check_voxels((int(ds0.Columns), int(ds0.Rows), len(slices)), str(path))
         planes = [_pixels(s) for s in slices]
     rescaled = any("slope" in s for s in slices)
     if rescaled:
@@ -74,9 +77,12 @@ def _slices(path: Path, series, pixels: bool):
     if path.is_dir():
         found = {}
         for f in natural_sorted(p for p in path.iterdir() if p.is_file()):
+            if not os.access(f, os.R_OK):  # never skipped: the volume would lose a slice
+                raise ReaderError(f"{f}: permission denied: this user may not read this file "
+                                  f"in {path}; change its permissions (chmod) or remove it")
             looks_dicom = f.suffix.lower() == ".dcm" or has_dicom_preamble(f)
             try:
-                ds = pydicom.dcmread(f, stop_before_pixels=not pixels)
+                ds = _dcmread(pydicom, f, pixels)
                 if looks_dicom and len(ds) == 0:  # the header ends before any element
                     raise ValueError("no data elements after the file header (truncated)")
             except Exception as exc:  # not DICOM (notes, DICOMDIR indexes): skipped
@@ -88,6 +94,10 @@ def _slices(path: Path, series, pixels: bool):
                 continue
             if "Rows" in ds:
                 found.setdefault(str(ds.get("SeriesInstanceUID", "")), []).append((f, ds))
+            elif "ImagePositionPatient" in ds or "PixelData" in ds:  # an image, damaged
+                raise ReaderError(f"{f}: an image slice in {path} without Rows (its height); "
+                                  "the volume would silently lose this slice: repair or remove "
+                                  "the file")
         if not found:
             raise ReaderError(f"{path}: no DICOM image files in this folder")
         if series is None and len(found) > 1:
@@ -99,17 +109,32 @@ def _slices(path: Path, series, pixels: bool):
         files = found[series if series is not None else next(iter(found))]
     else:
         with reading(path, "DICOM"):
-            files = [(path, pydicom.dcmread(path, stop_before_pixels=not pixels))]
+            files = [(path, _dcmread(pydicom, path, pixels))]
     if len(files) == 1:
         f, ds = files[0]
-        if int(ds.get("NumberOfFrames", 1)) < 2:
+        if _frames(ds, f) < 2:
             raise ReaderError(f"{f}: a volume needs 3-D data, this file holds one 2-D slice "
                               f"of shape ({ds.get('Rows')}, {ds.get('Columns')}); pass the "
                               "folder of its series")
         with reading(f, "DICOM multi-frame"):
-            return [_frame(ds, i, f) for i in range(int(ds.NumberOfFrames))], ds
+            return [_frame(ds, i, f) for i in range(_frames(ds, f))], ds
     with reading(path, "DICOM"):
         return [_slice(ds, f.name) for f, ds in files], files[0][1]
+
+
+def _dcmread(pydicom, f, pixels: bool):
+    """A dataset with every element decoded now: pydicom decodes each on first use, so a
+    damaged element would otherwise fail later, anywhere."""
+    ds = pydicom.dcmread(f, stop_before_pixels=not pixels)
+    _decode(ds)
+    return ds
+
+
+def _decode(ds) -> None:
+    for element in ds:  # iterating converts each raw element
+        if element.VR == "SQ":
+            for item in element.value:
+                _decode(item)
 
 
 def _slice(ds, name: str) -> dict:
@@ -117,8 +142,8 @@ def _slice(ds, name: str) -> dict:
            "iop": _floats(ds, "ImageOrientationPatient", name),
            "pixel": _floats(ds, "PixelSpacing", name), "size": (int(ds.Rows), int(ds.Columns))}
     if "RescaleSlope" in ds or "RescaleIntercept" in ds:
-        out["slope"] = float(ds.get("RescaleSlope", 1.0))
-        out["intercept"] = float(ds.get("RescaleIntercept", 0.0))
+        out["slope"] = _number(ds, "RescaleSlope", 1.0, name)
+        out["intercept"] = _number(ds, "RescaleIntercept", 0.0, name)
     return out
 
 
@@ -162,6 +187,10 @@ def _geometry(slices, path, oblique):
             raise ReaderError(f"{path}: slices differ in {_NAMES[key]} ({first['file']}: "
                               f"{np.round(first[key], 5).tolist()}; differs in {bad[:5]})")
     row, col = first["iop"][:3], first["iop"][3:]
+    if max(abs(np.linalg.norm(row) - 1), abs(np.linalg.norm(col) - 1), abs(row @ col)) > 1e-3:
+        raise ReaderError(f"{path}: ImageOrientationPatient {first['iop'].tolist()} "
+                          f"({first['file']}) is not two perpendicular unit vectors; the file "
+                          "is damaged")
     normal = np.cross(row, col)
     pos = np.array([s["pos"] for s in slices])
     depth = pos @ normal
@@ -201,10 +230,43 @@ def _geometry(slices, path, oblique):
 _NAMES = {"iop": "ImageOrientationPatient", "pixel": "PixelSpacing", "size": "Rows/Columns"}
 
 
+def _frames(ds, f) -> int:
+    value = ds.get("NumberOfFrames", 1)
+    try:
+        return int(value)
+    except (TypeError, ValueError):
+        raise ReaderError(f"{f}: NumberOfFrames {value!r} is not a whole number; the file is "
+                          "damaged") from None
+
+
+def _number(ds, tag, default: float, f) -> float:
+    value = ds.get(tag, default)
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        out = float("nan")
+    if not np.isfinite(out):
+        raise ReaderError(f"{f}: {tag} is {value!r}, not a number; the file is damaged")
+    return out
+
+
+#: How many numbers each geometry tag holds.
+_COUNTS = {"ImagePositionPatient": 3, "ImageOrientationPatient": 6, "PixelSpacing": 2}
+
+
 def _floats(ds, tag, f) -> np.ndarray:
     if tag not in ds:
         raise ReaderError(f"{f}: no {tag}; volplot needs it to place the slice")
-    return np.array([float(v) for v in ds.get(tag)], float)
+    value = ds.get(tag)
+    items = list(value) if hasattr(value, "__iter__") and not isinstance(value, str) else [value]
+    try:
+        out = np.array([float(v) for v in items], float)
+    except (TypeError, ValueError):
+        out = np.zeros(0)
+    if len(out) != _COUNTS[tag] or not np.all(np.isfinite(out)):
+        raise ReaderError(f"{f}: {tag} is {value!r}, not {_COUNTS[tag]} numbers; the file is "
+                          "damaged")
+    return out
 
 
 def _value_units(ds) -> str:

@@ -55,14 +55,21 @@ def _open(path, dataset, order):
         f = h5py.File(path, "r")
         found = _datasets(f)
     volumes = [name for name, (shape, _) in found.items() if len(shape) >= 3]
-    if dataset is None and len(volumes) != 1:
+    if dataset is None and not volumes:
+        raise ReaderError(f"{path} holds no dataset with 3 or more axes (a volume); it holds "
+                          f"{_listing(found)}")
+    if dataset is None and len(volumes) > 1:
         raise ReaderError(f"{path}: choose a dataset with dataset=; it holds "
                           f"{_listing(found)}")
     name = dataset if dataset is not None else volumes[0]
+    if isinstance(name, bytes):  # h5py gives a name that is not UTF-8 as bytes
+        raise ReaderError(f"{path}: the dataset name {name!r} is not UTF-8 text (a damaged file, "
+                          "or one written in another encoding); rename it in a copy of the file "
+                          "(h5py: f.move(old, new))")
     if name.lstrip("/") not in found:
         raise ReaderError(f"{path} has no dataset {name!r}; it holds {_listing(found)}")
     ds = f[name]
-    need_3d(ds.shape, path, f" in dataset {ds.name}")
+    need_3d(ds.shape or (), path, f" in dataset {ds.name}")
     letters, time, axes = parse_order(order, len(ds.shape), path)
     return ds, letters, time, axes
 
@@ -73,8 +80,8 @@ def _datasets(f) -> dict:
     out = {}
 
     def visit(name, obj):  # returning anything but None would stop the walk
-        if isinstance(obj, h5py.Dataset):
-            out[name] = (obj.shape, str(obj.dtype))
+        if isinstance(obj, h5py.Dataset):  # an empty (null) dataspace has shape None
+            out[name] = (obj.shape or (), str(obj.dtype))
 
     f.visititems(visit)
     return out

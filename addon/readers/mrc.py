@@ -13,6 +13,8 @@ size, as UCSF Chimera does. A volume stack (4-D) is a series of Volumes; a singl
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import ReaderError
@@ -42,7 +44,8 @@ def info(path, **_) -> dict:
 
 def _open(path):
     mrcfile = need("mrcfile")
-    with reading(path, "MRC"):
+    _check_size(mrcfile, path)
+    with reading(path, "MRC"), np.errstate(divide="ignore", invalid="ignore"):  # cella / 0
         mrc = mrcfile.mmap(str(path), mode="r")
         data = mrc.data
         h = mrc.header
@@ -61,4 +64,22 @@ def _open(path):
     else:
         origin = tuple(starts[axes[w]] * spacing[w] for w in range(3))
     return mrc, data, axes, spacing, origin
+
+
+def _check_size(mrcfile, path) -> None:
+    """Refuse header sizes below 1 and a file shorter than its header claims (mrcfile's
+    memmap only says "mmap length is greater than file size")."""
+    with reading(path, "MRC"):
+        with mrcfile.open(str(path), header_only=True) as mrc:
+            h = mrc.header
+            n, mode, extended = (int(h.nx), int(h.ny), int(h.nz)), int(h.mode), int(h.nsymbt)
+        itemsize = mrcfile.utils.dtype_from_mode(mode).itemsize
+    if min(n) < 1:
+        raise ReaderError(f"{path}: the MRC header's sizes nx, ny, nz = {n} must be ≥ 1; the "
+                          "file is damaged")
+    need, size = 1024 + extended + math.prod(n) * itemsize, path.stat().st_size
+    if size < need:
+        raise ReaderError(f"{path} is truncated: its header claims {n[0]}×{n[1]}×{n[2]} voxels "
+                          f"of mode {mode}, {need} bytes with the header, but the file holds "
+                          f"{size}")
 

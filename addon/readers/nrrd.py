@@ -13,8 +13,11 @@ it. Units from ``space units`` (all three must agree). The data are read into me
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from ..budget import check_voxels
 from ..errors import ReaderError
 from ._common import (
     axis_aligned,
@@ -33,8 +36,17 @@ def load(path, oblique: str = "refuse", **options) -> list:
     """Volumes of an NRRD file (one per entry of a non-spatial axis)."""
     nrrd = need("nrrd")
     header, spatial, series, (axes, flips, spacing, origin, notes) = _geometry(path, oblique)
+    sizes = [int(n) for n in header["sizes"]]
     with reading(path, "NRRD"):
-        data, _ = nrrd.read(str(path), index_order="F")
+        check_voxels(sizes, str(path))  # before pynrrd allocates what the header claims
+        try:
+            data, _ = nrrd.read(str(path), index_order="F")
+        except nrrd.NRRDError as exc:
+            if not str(exc).startswith("Size of the data"):
+                raise
+            raise ReaderError(f"{path}: the data do not hold the {math.prod(sizes)} values "
+                              f"its sizes {sizes} need; the file is truncated, or its sizes, "
+                              "type or encoding are wrong") from None
     prov = {**notes, "space": header.get("space", "")}
     stored = [a for a in range(data.ndim) if a != series]  # axes/flips refer to these
     return [build(reorient(data, [stored[a] for a in axes], flips, fixed=f), path, "nrrd",
@@ -56,12 +68,25 @@ def _geometry(path, oblique):
     nrrd = need("nrrd")
     with reading(path, "NRRD"):
         header = nrrd.read_header(str(path))
-    missing = [k for k in ("type", "dimension", "sizes") if k not in header]
+    missing = [k for k in ("type", "dimension", "sizes", "encoding") if k not in header]
     if missing:
         raise ReaderError(f"{path}: the NRRD header lacks the required field(s) "
                           f"{', '.join(missing)}; the file is damaged or not an NRRD file")
     sizes = [int(n) for n in header["sizes"]]
     need_3d(sizes, path)
+    if len(sizes) != int(header["dimension"]) or min(sizes) < 1:
+        raise ReaderError(f"{path}: the NRRD header's sizes {sizes} do not match its dimension "
+                          f"{header['dimension']} (one size ≥ 1 per axis); the file is damaged")
+    if header["type"] not in nrrd.reader._TYPEMAP_NRRD2NUMPY:
+        raise ReaderError(f"{path}: NRRD type {header['type']!r} is not a number type volplot "
+                          "reads (int8 … int64, uint8 … uint64, float, double)")
+    if header["encoding"] not in _ENCODINGS:
+        raise ReaderError(f"{path}: NRRD encoding {header['encoding']!r} is not one pynrrd "
+                          f"reads ({', '.join(_ENCODINGS)}); re-save the file as raw or gzip")
+    for field in ("space directions", "spacings", "axis mins"):
+        if field in header and len(header[field]) != len(sizes):
+            raise ReaderError(f"{path}: the NRRD field {field!r} has {len(header[field])} "
+                              f"entries for {len(sizes)} axes; the header is damaged")
     if "space directions" in header:
         rows = np.array([np.full(3, np.nan) if r is None else r
                          for r in header["space directions"]], float)
@@ -79,11 +104,17 @@ def _geometry(path, oblique):
     matrix = rows[spatial_axes].T
     if "space origin" in header:
         origin = np.asarray(header["space origin"], float)
+        if origin.shape != (3,):
+            raise ReaderError(f"{path}: the NRRD space origin {origin.tolist()} is not three "
+                              "numbers; the header is damaged")
     else:
         mins = np.asarray(header.get("axis mins", [0.0] * len(sizes)), float)
         origin = np.nan_to_num(mins[spatial_axes])
     spatial = [sizes[a] for a in spatial_axes]
     return header, spatial, series, axis_aligned(matrix, origin, spatial, path, oblique)
+
+
+_ENCODINGS = ("raw", "ascii", "text", "txt", "gzip", "gz", "bzip2", "bz2")
 
 
 def _units(header) -> str:

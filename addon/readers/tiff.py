@@ -17,6 +17,8 @@ Data are read into memory.
 
 from __future__ import annotations
 
+import struct
+
 import numpy as np
 
 from ..errors import ReaderError
@@ -26,7 +28,11 @@ from ._common import build, describe, frame_keys, natural_sorted, need, reading,
 def _series(tif, path, series: int | None):
     """The image series to read: the only one, or ``series`` of several (never the first
     silently)."""
+    _check_chain(tif, path)
     n = len(tif.series)
+    if n == 0:
+        raise ReaderError(f"{path}: no images in this TIFF file (its first page cannot be "
+                          "found: damaged, or not a TIFF file)")
     if series is None:
         if n > 1:
             shapes = "; ".join(f"{k}: {s.axes} {tuple(s.shape)}" for k, s in enumerate(tif.series))
@@ -38,6 +44,32 @@ def _series(tif, path, series: int | None):
     chosen = tif.series[int(series)]
     _check_complete(tif, chosen, path)
     return chosen
+
+
+def _check_chain(tif, path) -> None:
+    """Refuse a chain of pages that loops back (a damaged next-page offset): tifffile follows
+    such a loop for ever unless it meets it at exactly its 100th page."""
+    fmt, fh = tif.tiff, tif.filehandle
+    try:
+        offset = tif.pages.first.offset
+    except IndexError:  # no first page: _series says so
+        return
+    seen = set()
+    while 0 < offset < fh.size:
+        if offset in seen:
+            raise ReaderError(f"{path} is damaged: its chain of pages loops back to the page at "
+                              f"byte {offset} after {len(seen)} pages; repair the file, or save "
+                              "the pages before the loop as a new one")
+        seen.add(offset)
+        try:
+            fh.seek(offset)
+            (tags,) = struct.unpack(fmt.tagnoformat, fh.read(fmt.tagnosize))
+            if tags > 4096:  # where tifffile stops too
+                return
+            fh.seek(offset + fmt.tagnosize + tags * fmt.tagsize)
+            (offset,) = struct.unpack(fmt.offsetformat, fh.read(fmt.offsetsize))
+        except struct.error:  # the chain ends in the file's last bytes
+            return
 
 
 def _check_complete(tif, series, path) -> None:
@@ -127,9 +159,10 @@ def _layout(letters: str, shape, path, channel):
         if shape[i] > 1 and c not in "CS":
             raise ReaderError(f"{path}: cannot map TIFF axis {c} (axes {letters}, shape "
                               f"{tuple(shape)}) onto x, y, z, t")
-        if shape[i] > 1 and channel is None:
+        if shape[i] > 1 and (channel is None or not 0 <= int(channel) < shape[i]):
+            given = "" if channel is None else f", not channel={channel}"
             raise ReaderError(f"{path} has {shape[i]} channels (axis {c}); choose one with "
-                              f"channel=0..{shape[i] - 1}")
+                              f"channel=0..{shape[i] - 1}{given}")
         fixed[i] = int(channel or 0) if shape[i] > 1 else 0
     return (keep["X"], keep["Y"], keep["Z"]), keep.get("T"), fixed
 
@@ -147,7 +180,8 @@ def _spacing(tif):
         meta = tif.imagej_metadata or {}
         tags = tif.pages[0].tags
         xy = [tags[t].value if t in tags else (1, 1) for t in ("XResolution", "YResolution")]
-        sizes = (xy[0][1] / xy[0][0], xy[1][1] / xy[1][0], float(meta.get("spacing", 1.0)))
+        steps = [d / n if n else float("inf") for n, d in xy]  # pixels per unit: 0 is none
+        sizes = (steps[0], steps[1], float(meta.get("spacing", 1.0)))
         return sizes, unit_name(meta.get("unit", "")), "ImageJ resolution and spacing"
     return None, "", "none in file"
 
@@ -163,8 +197,9 @@ def _slices(folder) -> list:
 def _stack(files, tifffile) -> np.ndarray:
     slices = []
     for f in files:
-        with reading(f, "TIFF"):
-            img = tifffile.imread(f)
+        with reading(f, "TIFF"), tifffile.TiffFile(f) as tif:
+            _check_chain(tif, f)
+            img = tif.asarray()
         img = np.squeeze(img)
         if img.ndim != 2 or (slices and img.shape != slices[0].shape):
             raise ReaderError(f"{f}: slice of shape {img.shape}, but {files[0].name} has "

@@ -24,10 +24,12 @@ Units are not stored by VTK: pass ``units=``. Everything is read into memory.
 
 from __future__ import annotations
 
+import re
 import warnings
 
 import numpy as np
 
+from ..budget import check_voxels
 from ..errors import ReaderError
 from ._common import axis_aligned, build, describe, need, reading, reorient
 
@@ -50,7 +52,13 @@ def load(path, array: str | None = None, resolution=None, oblique: str = "refuse
     axes, flips, spacing, origin, notes = axis_aligned(matrix, origin, dims, path, oblique)
 
     def as_xyz(key):
-        return reorient(np.asarray(data[key]).reshape(dims, order="F"), axes, flips)
+        values = np.asarray(data[key])
+        if values.size != np.prod(dims):
+            raise ReaderError(f"{path}: the {where} array {key!r} holds {values.size} values, but "
+                              f"its grid of {'×'.join(map(str, dims))} {where}s needs "
+                              f"{int(np.prod(dims))}; the file is damaged (header and data "
+                              "disagree)")
+        return reorient(values.reshape(dims, order="F"), axes, flips)
 
     others = [k for k in _scalars(data) if k != name]
     prov = {**notes, **how, "array": name, "association": where}
@@ -72,6 +80,7 @@ def info(path, array: str | None = None, resolution=None, **_) -> dict:
 
 def _read(path):
     pv = need("pyvista")
+    _check_claims(path)
     with reading(path, "VTK"), warnings.catch_warnings(record=True) as caught, \
             pv.vtk_verbosity("off"):
         warnings.simplefilter("always")
@@ -84,8 +93,53 @@ def _read(path):
         raise ReaderError(f"{path} is a multi-block dataset; save one block as its own file")
     if isinstance(mesh, pv.PolyData):
         raise ReaderError(f"{path} holds a surface (PolyData), not a volume")
+    if isinstance(mesh, (pv.ImageData, pv.RectilinearGrid, pv.StructuredGrid)):
+        _check_extent(path, mesh.GetExtent())
+    _check_names(path, mesh)
     _check_legacy_size(path, mesh)
     return mesh
+
+
+def _check_extent(path, extent) -> None:
+    """Refuse an inverted extent (an axis whose first index is past its last), which VTK
+    reads as a negative number of points."""
+    dims = tuple(extent[2 * a + 1] - extent[2 * a] + 1 for a in range(3))
+    if min(dims) < 1:
+        raise ReaderError(f"{path}: its extent {tuple(extent)} gives {dims} points per axis; "
+                          "the file is damaged (each axis needs its first index ≤ its last)")
+
+
+def _check_names(path, mesh) -> None:
+    """Refuse array names that are not UTF-8: VTK returns them as bytes, which pyvista cannot
+    look up."""
+    names = [data.GetArrayName(i) for data in (mesh.GetPointData(), mesh.GetCellData(),
+                                                mesh.GetFieldData())
+             for i in range(data.GetNumberOfArrays())]
+    bad = [n for n in names if isinstance(n, bytes)]
+    if bad:
+        raise ReaderError(f"{path}: the array name {bad[0]!r} is not UTF-8 text (a damaged "
+                          "file, or one written in another encoding); rename the array in a "
+                          "copy of the file")
+
+
+_CLAIMS = (rb'Extent="\s*(-?\d+)\s+(-?\d+)\s+(-?\d+)\s+(-?\d+)\s+(-?\d+)\s+(-?\d+)',
+           rb'NumberOf(?:Points|Cells)="\s*(\d+)', rb"(?m)^DIMENSIONS\s+(\d+)\s+(\d+)\s+(\d+)",
+           rb"(?m)^(?:POINTS|CELLS|POINT_DATA|CELL_DATA)\s+(\d+)")
+
+
+def _check_claims(path) -> None:
+    """Refuse a header (XML extents and counts, legacy DIMENSIONS and counts) that claims
+    more points than the voxel budget before VTK allocates them: its readers abort the
+    whole process when an allocation fails."""
+    with open(path, "rb") as f:
+        head = f.read(1 << 16)
+    with reading(path, "VTK"):
+        for pattern in _CLAIMS:
+            for match in re.finditer(pattern, head):
+                n = [int(v) for v in match.groups()]
+                if len(n) == 6:  # an extent: first and last index per axis
+                    n = [max(n[2 * a + 1] - n[2 * a] + 1, 0) for a in range(3)]
+                check_voxels(n, f"{path}: its header")
 
 
 def _check_legacy_size(path, mesh) -> None:
@@ -123,6 +177,8 @@ def _regular(mesh, path, resolution):
     """(ImageData, resample): the mesh itself or its uniform equivalent (False), or the empty
     grid it must be sampled onto (True)."""
     pv = need("pyvista")
+    if resolution is not None:
+        _check_resolution(resolution, path)
     if isinstance(mesh, pv.ImageData):
         return mesh, False
     if isinstance(mesh, pv.RectilinearGrid):
@@ -132,7 +188,7 @@ def _regular(mesh, path, resolution):
             grid = pv.ImageData(dimensions=mesh.dimensions, origin=[c[0] for c in coords],
                                 spacing=[float(s[0]) for s in steps])
             return grid, False
-        resolution = resolution or tuple(mesh.dimensions)
+        resolution = resolution if resolution is not None else tuple(mesh.dimensions)
     lo, hi = np.array(mesh.bounds[::2]), np.array(mesh.bounds[1::2])
     size = hi - lo
     if np.any(size <= 0):
@@ -142,8 +198,23 @@ def _regular(mesh, path, resolution):
         step = float(size.max()) / (int(resolution or DEFAULT_RESOLUTION) - 1)
         dims = np.maximum(np.round(size / step).astype(int) + 1, 2)
     else:
-        dims = np.maximum(np.asarray(resolution, int), 2)
+        dims = np.asarray(resolution, int)
+    with reading(path, "VTK"):
+        check_voxels(dims, f"{path}: the resampling grid")
     return pv.ImageData(dimensions=dims, origin=lo, spacing=size / (dims - 1)), True
+
+
+def _check_resolution(resolution, path) -> None:
+    """Refuse a resolution that is not n ≥ 2 or (nx, ny, nz), each ≥ 2 (it was clamped to
+    2 without a word)."""
+    try:
+        n = np.asarray(resolution, float)
+        ok = n.shape in ((), (3,)) and all(v >= 2 and float(v).is_integer() for v in n.flat)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ReaderError(f"{path}: resolution={resolution!r} must be a whole number ≥ 2 (the "
+                          "samples on the longest side) or three of them (nx, ny, nz)")
 
 
 def _sample(target, mesh, path):
@@ -194,7 +265,10 @@ def _vti_info(path) -> dict:
         reader.UpdateInformation()
         out = reader.GetOutputInformation(0)
         extent = out.Get(vtk.vtkStreamingDemandDrivenPipeline.WHOLE_EXTENT())
+        if extent is None:
+            raise ValueError("no extent in its header (truncated?)")
         spacing, origin = out.Get(vtk.vtkDataObject.SPACING()), out.Get(vtk.vtkDataObject.ORIGIN())
+    _check_extent(path, extent)
     dims = [extent[2 * a + 1] - extent[2 * a] + 1 for a in range(3)]
     return describe(path, "vtk", dims, "float32", spacing, origin, "", dataset="ImageData",
                     point_arrays=[reader.GetPointArrayName(i)

@@ -16,6 +16,8 @@ Either way the array is wrapped in a lazy ``[x, y, z]`` view that reads one x-sl
 
 from __future__ import annotations
 
+from numbers import Integral
+
 import numpy as np
 
 from ..errors import ReaderError
@@ -70,6 +72,12 @@ def _warn_missing_chunks(arr, path) -> None:
 
 def _open(path, array, order, level, channel):
     zarr = need("zarr")
+    import os
+
+    if os.path.isdir(path) and not any(os.path.exists(os.path.join(path, f))
+                                       for f in (".zarray", ".zgroup")):
+        raise ReaderError(f"{path}: a folder with no .zarray or .zgroup, so no zarr array or "
+                          "group (an unfinished copy, or not a zarr v2 store?)")
     with reading(path, "zarr"):
         root = zarr.open(str(path), mode="r")
     if isinstance(root, zarr.Array):
@@ -104,23 +112,40 @@ def _plain(arr, path, name, order) -> dict:
 
 
 def _ome(root, path, level, channel):
+    for name, value in (("level", level), ("channel", channel)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, Integral)):
+            raise ReaderError(f"{path}: {name}={value!r} must be a whole number (an index, "
+                              "from 0)")
     with reading(path, "OME-Zarr"):
         ms = root.attrs["multiscales"][0]
-        datasets = ms["datasets"]
+        datasets = ms.get("datasets") or []
+        if not datasets:
+            raise ReaderError(f"{path}: the OME metadata lists no datasets (no resolution "
+                              "levels)")
         if not 0 <= level < len(datasets):
             raise ReaderError(f"{path}: level={level} does not exist; it has levels "
                               f"0..{len(datasets) - 1}")
-        arr = root[datasets[level]["path"]]
+        where = datasets[level]["path"]
+        if where not in root:
+            raise ReaderError(f"{path}: level {level} names array {where!r}, which is not in "
+                              "the store (a partial copy?)")
+        arr = root[where]
         names = [a["name"] if isinstance(a, dict) else a for a in ms.get("axes", [])]
         names = [n.lower() for n in names] or list("tczyx"[-arr.ndim:])
         scale, shift = np.ones(arr.ndim), np.zeros(arr.ndim)
         for transforms in (datasets[level].get("coordinateTransformations", []),
                            ms.get("coordinateTransformations", [])):
             for tr in transforms:
+                if tr["type"] not in ("scale", "translation"):
+                    continue
+                values = np.asarray(tr[tr["type"]], float)
+                if values.shape != (arr.ndim,):
+                    raise ReaderError(f"{path}: the OME {tr['type']} {tr[tr['type']]} does not "
+                                      f"have one value for each of the image's {arr.ndim} axes")
                 if tr["type"] == "scale":
-                    scale, shift = scale * np.asarray(tr["scale"]), shift * np.asarray(tr["scale"])
-                elif tr["type"] == "translation":
-                    shift = shift + np.asarray(tr["translation"])
+                    scale, shift = scale * values, shift * values
+                else:
+                    shift = shift + values
     if not {"x", "y", "z"} <= set(names):
         raise ReaderError(f"{path}: a volume needs z, y and x axes, this image has axes "
                           f"{names} with shape {arr.shape}")

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from volplot.errors import VolplotError
+from volplot.errors import VolplotError, VolumeError
 from volplot.expression import compile_expression
 from volplot.gridfunc import evaluate_into, evaluate_on_grid, grid_axes
 
@@ -88,12 +88,13 @@ def test_wrong_results_are_refused(func, fragment):
     assert fragment in str(info.value) and "broadcastable" in str(info.value)
 
 
-def test_errors_from_f_propagate_and_coordinates_are_read_only():
+def test_errors_from_f_are_named_and_coordinates_are_read_only():
     def fails(x, y, z):
         raise KeyError("boom")
 
-    with pytest.raises(KeyError, match="boom"):
+    with pytest.raises(VolumeError, match="fails raised KeyError: 'boom'") as err:
         evaluate_on_grid(fails, BOUNDS, SHAPE, threads=2)
+    assert isinstance(err.value.__cause__, KeyError)  # the user's traceback is kept
 
     def writes(x, y, z):
         x += 1

@@ -45,7 +45,7 @@ def test_mrc_corrupt_and_2d_refused(tmp_path):
     with mrcfile.new(str(tmp_path / "a.mrc")) as m:
         m.set_data(marked())
     (tmp_path / "t.mrc").write_bytes((tmp_path / "a.mrc").read_bytes()[:-40])
-    with pytest.raises(ReaderError, match=r"t\.mrc: not a readable MRC"):
+    with pytest.raises(ReaderError, match=r"t\.mrc is truncated: its header claims 4×5×6"):
         load(tmp_path / "t.mrc")
     (tmp_path / "m.mrc").write_bytes(b"\x00" * 2048)
     with pytest.raises(ReaderError, match=r"m\.mrc: not a readable MRC"):

@@ -35,7 +35,7 @@ def test_diagonal_affine_with_flip_places_marker(tmp_path, suffix):
     np.testing.assert_allclose(v.index_to_world(ijk), world(affine, MARK), rtol=1e-6)
     assert v.provenance["reoriented"]["flipped"] == ["x"]
     if suffix == ".nii":
-        assert not isinstance(v.data, np.ndarray)
+        assert isinstance(v.data, np.memmap)  # lazy: a reoriented view of the file
 
 
 def test_axis_swap_and_micron_units(tmp_path):

@@ -48,7 +48,7 @@ def test_nrrd_flip_oblique_and_series(tmp_path):
 def test_nrrd_corrupt_and_2d_refused(tmp_path):
     nrrd.write(str(tmp_path / "a.nrrd"), marked())
     (tmp_path / "t.nrrd").write_bytes((tmp_path / "a.nrrd").read_bytes()[:-10])
-    with pytest.raises(ReaderError, match=r"t\.nrrd: not a readable NRRD"):
+    with pytest.raises(ReaderError, match=r"t\.nrrd: the data do not hold the 120 values"):
         load(tmp_path / "t.nrrd")
     (tmp_path / "m.nrrd").write_bytes(b"NRRX0004\ntype: float\n")
     with pytest.raises(ReaderError, match=r"m\.nrrd: not a readable NRRD"):

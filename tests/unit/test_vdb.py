@@ -8,7 +8,7 @@ import pytest
 import volplot
 from volplot import Volume, read_vdb, read_vdb_all, write_vdb
 from volplot import vdb as vdbmod
-from volplot.errors import VDBError
+from volplot.errors import VDBError, WriteError
 
 ODD = (17, 31, 45)
 
@@ -163,7 +163,7 @@ def test_write_refusals(tmp_path):
     v = Volume.from_array(np.ones((2, 2, 2)))
     with pytest.raises(VDBError, match=".vdb"):
         write_vdb(tmp_path / "a.npy", v)
-    with pytest.raises(VDBError, match="not a folder"):
+    with pytest.raises(WriteError, match="missing does not exist; create it first"):
         write_vdb(tmp_path / "missing" / "a.vdb", v)
     write_vdb(tmp_path / "a.vdb", v)
     with pytest.raises(VDBError, match="overwrite=True"):
