@@ -135,8 +135,10 @@ class TransferFunction:
                 raise TransferFunctionError(f"{name} must be ascending, got {pos.tolist()}")
         if colors.min() < 0 or colors.max() > 1 or ov.min() < 0 or ov.max() > 1:
             raise TransferFunctionError("colors (sRGB) and opacity_values must lie in [0, 1]")
-        vmin = min(cp[0], op[0]) if self.vmin is None else self.vmin
-        vmax = max(cp[-1], op[-1]) if self.vmax is None else self.vmax
+        own = (op[0], op[-1]) if self.color_field is not None else (  # colour stops of
+            min(cp[0], op[0]), max(cp[-1], op[-1]))  # another field are in its own units
+        vmin = own[0] if self.vmin is None else self.vmin
+        vmax = own[1] if self.vmax is None else self.vmax
         vmin, vmax = float(vmin), float(vmax)
         if not (math.isfinite(vmin) and math.isfinite(vmax) and vmax > vmin):
             raise TransferFunctionError(f"need finite vmin < vmax, got {vmin}, {vmax}")

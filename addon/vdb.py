@@ -221,8 +221,7 @@ def _shell_grid(vdb, vol: Volume, background: float, tolerance: float):
     copyFromArray activates the background-valued shell voxels too; switching the
     background back turns the inactive sentinels into the true background.
     """
-    lo, _ = vol.value_range
-    sentinel = float(np.floor(min(lo, background) - 1.0 - abs(lo)))
+    sentinel = _sentinel(vol, background)
     grid = _new_grid(vdb, vol, sentinel)
     nx = vol.shape[0]
     slabs = vol.slabs(_SHELL_SLAB_BYTES)
@@ -258,6 +257,19 @@ def _blocks(vol: Volume):
             and a.flags.writeable):
         return [(0, a)]
     return vol.slabs()
+
+
+def _sentinel(vol: Volume, background: float) -> float:
+    """A value below every voxel and the background, in the grid's type (labels lie within
+    ±2**29, so one less fits int32 and no difference overflows it; a float32 grid takes the
+    next float32 down, or up when the data reach float32's lowest value)."""
+    lo, hi = vol.value_range
+    if vol.is_labels:
+        return float(min(lo, background) - 1)
+    below = np.nextafter(np.float32(min(lo, background)), np.float32(-np.inf))
+    if np.isfinite(below):
+        return float(below)
+    return float(np.nextafter(np.float32(max(hi, background)), np.float32(np.inf)))
 
 
 def _new_grid(vdb, vol: Volume, background: float):
@@ -298,8 +310,14 @@ def _transform(vdb, spacing, origin):
     sx, sy, sz = spacing
     ox, oy, oz = origin
     # OpenVDB matrices act on row vectors: translation sits in the last row.
-    return vdb.createLinearTransform([[sx, 0, 0, 0], [0, sy, 0, 0], [0, 0, sz, 0],
-                                      [ox, oy, oz, 1]])
+    try:
+        return vdb.createLinearTransform([[sx, 0, 0, 0], [0, sy, 0, 0], [0, 0, sz, 0],
+                                          [ox, oy, oz, 1]])
+    except ArithmeticError as exc:  # OpenVDB refuses near-singular or non-finite matrices
+        raise VDBError(f"OpenVDB cannot hold spacing {tuple(spacing)} with origin "
+                       f"{tuple(origin)} ({exc}): its voxel volume must exceed about 1e-14 "
+                       "world units³; give the spacing in smaller units (µm rather than m)"
+                       ) from None
 
 
 def _write_metadata(grid, volume: Volume, name: str) -> None:
@@ -312,6 +330,7 @@ def _write_metadata(grid, volume: Volume, name: str) -> None:
         "shape": list(volume.shape),
         "spacing": list(volume.spacing),
         "origin": list(volume.origin),
+        "background": volume.background if name == volume.name else 0.0,
         "provenance": volume.provenance,
     }
     if name == volume.name:
@@ -377,5 +396,5 @@ def _grid_to_volume(grid, path: Path) -> Volume:
         units=str(info.get("units", meta.get("units", ""))),
         value_range=(float(vrange[0]), float(vrange[1])),
         provenance=prov,
-        background=float(grid.background),
+        background=float(info.get("background", grid.background)),  # exact, not float32
     )

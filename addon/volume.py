@@ -29,6 +29,9 @@ from .errors import VolumeError
 FLOAT32_EXACT_INT = 2**24
 #: Bytes of float32 read per slab when a source is converted or written piecewise.
 SLAB_BYTES = 64 * 2**20
+#: Largest label value (magnitude): int32 grids, with room for OpenVDB's value arithmetic
+#: (differences of two values, the background or the shell's sentinel stay within int32).
+MAX_LABEL = 2**29
 
 Bounds = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
 
@@ -94,6 +97,9 @@ class Volume:
         background = float(background)
         if not np.isfinite(background):
             raise VolumeError(f"background must be a finite number, got {background}")
+        if labels and (background != int(background) or abs(background) > MAX_LABEL):
+            raise VolumeError(f"a label map's background must be a class: a whole number "
+                              f"within ±2**29, got {background}")
         nan_value = _nan_replacement(nan, background)
         prov = {"source": "array", "shape": list(shape), "dtype": str(dtype)}
         prov.update(provenance or {})
@@ -425,8 +431,9 @@ class _Scan:
                 f"integer values up to {big:.0f} are not exact in float32 (limit 2**24); pass "
                 "labels=True to keep an int32 grid, or convert to float if rounding is acceptable"
             )
-        if dtype.kind in "iu" and target is np.int32 and big >= 2**31:
-            raise VolumeError("label values do not fit in int32; renumber the classes")
+        if dtype.kind in "iu" and target is np.int32 and big > MAX_LABEL:
+            raise VolumeError(f"label values reach {big}; volplot keeps classes within ±2**29 "
+                              "(int32 with room for OpenVDB's comparisons); renumber them")
 
     def _record_bad(self, mask: np.ndarray, offset: int) -> None:
         idx = np.argwhere(mask)

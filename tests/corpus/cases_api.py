@@ -10,6 +10,7 @@ from volplot.errors import (
     ExpressionError,
     RenderError,
     TransferFunctionError,
+    VDBError,
     VolplotError,
     VolumeError,
 )
@@ -284,3 +285,54 @@ for change in ({"preset": "ultra"}, {"samples": -3}, {"resolution": (64,)},
         return lambda: preset(args.pop("preset", "preview"), **args)
     case(f"render settings: {name}={change[name]!r}", "parameters", raises=RenderError,
          match=name if name != "preset" else "ultra")(make)
+
+# ------------------------------------------------------------------------ grid files
+for label, vol, match in [
+    ("a spacing OpenVDB cannot hold", lambda: V.from_array(np.ones((2, 2, 2)), spacing=1e-5),
+     r"OpenVDB cannot hold spacing .*µm rather than m"),
+    ("an origin of 1e300", lambda: V.from_array(np.ones((2, 2, 2)), origin=(-1e300, 0, 0)),
+     r"OpenVDB cannot hold"),
+]:
+    def make(tmp, vol=vol):
+        v = vol()
+        return lambda: volplot.write_vdb(tmp / "g.vdb", v)
+    case(f"write vdb: {label}", "raw-exception", raises=VDBError, match=match)(make)
+
+
+def _round_trip(a, **kw):
+    def make(tmp):
+        v = V.from_array(a, **kw)
+        return lambda: (volplot.write_vdb(tmp / "g.vdb", v, shell=True),
+                        volplot.read_vdb(tmp / "g.vdb"))[1]
+    return make
+
+
+def _same(a, **attrs):
+    def check(v, tmp):
+        np.testing.assert_array_equal(v.array(), a)
+        for name, value in attrs.items():
+            holds(getattr(v, name) == value, (name, getattr(v, name), value))
+    return check
+
+
+_lab = np.array([2**29, -2**29, 3]).reshape(3, 1, 1)
+_f32 = np.array([-3.4e38, 3.4e38, 0], np.float32).reshape(3, 1, 1)
+for label, a, kw, check in [
+    ("labels at ±2**29 with a shell", _lab, {"labels": True, "background": -1},
+     _same(_lab, background=-1.0)),
+    ("float32 extremes with a shell", _f32, {}, _same(_f32)),
+    ("a background of 0.1 exactly", np.ones((2, 2, 2)), {"background": 0.1},
+     _same(np.ones((2, 2, 2)), background=0.1)),
+]:
+    case(f"vdb round trip: {label}", "accepted", check=check)(_round_trip(a, **kw))
+
+case("from_array: labels beyond 2**29", "parameters", raises=VolumeError,
+     match=r"label values reach 2147483647; volplot keeps classes within ±2\*\*29")(
+    _array(np.full((1, 1, 1), 2**31 - 1), labels=True))
+case("from_array: a label background of 0.5", "parameters", raises=VolumeError,
+     match=r"a label map's background must be a class")(
+    _array(np.ones((2, 2, 2), np.int32), labels=True, background=0.5))
+case("transfer function: a colour field's stops do not set the value range", "accepted",
+     check=lambda tf, tmp: holds((tf.vmin, tf.vmax) == (0.0, 1.0), (tf.vmin, tf.vmax)))(
+    _call(volplot.TransferFunction, [100, 500], [[0, 0, 0], [1, 1, 1]], [0, 1], [0, 1],
+          color_field="t"))

@@ -31,7 +31,7 @@ def test_round_trip_is_bit_identical(tmp_path, dtype):
 
 
 def test_labels_round_trip_as_int32_grid(tmp_path):
-    a = np.random.default_rng(0).integers(0, 2**30, ODD)
+    a = np.random.default_rng(0).integers(-2**29, 2**29 + 1, ODD)  # volume.MAX_LABEL
     v = Volume.from_array(a, labels=True, name="labels")
     write_vdb(tmp_path / "l.vdb", v)
     info = vdbmod.openvdb_module().readAllGridMetadata(str(tmp_path / "l.vdb"))
