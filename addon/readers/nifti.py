@@ -90,7 +90,11 @@ def _open(path, oblique):
 
 
 def _units(img) -> str:
-    return unit_name(img.header.get_xyzt_units()[0])
+    """The world length unit from ``xyzt_units`` ("" for codes NIfTI does not define)."""
+    try:
+        return unit_name(img.header.get_xyzt_units()[0])
+    except KeyError:  # a damaged or foreign xyzt_units byte
+        return ""
 
 
 class Scaled:

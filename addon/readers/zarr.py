@@ -16,6 +16,7 @@ Either way the array is wrapped in a lazy ``[x, y, z]`` view that reads one x-sl
 
 from __future__ import annotations
 
+import struct
 from numbers import Integral
 
 import numpy as np
@@ -78,27 +79,68 @@ def _open(path, array, order, level, channel):
                                        for f in (".zarray", ".zgroup")):
         raise ReaderError(f"{path}: a folder with no .zarray or .zgroup, so no zarr array or "
                           "group (an unfinished copy, or not a zarr v2 store?)")
-    with reading(path, "zarr"):
+    with reading(path, "zarr"):  # zarr parses metadata lazily: every access may fail
         root = zarr.open(str(path), mode="r")
-    if isinstance(root, zarr.Array):
-        return root, _plain(root, path, "", order)
-    if "multiscales" in root.attrs and array is None:
-        return _ome(root, path, level, channel)
-    arrays = {}
+        if isinstance(root, zarr.Array):
+            return _checked(root, path), _plain(root, path, "", order)
+        if "multiscales" in root.attrs and array is None:
+            arr, geo = _ome(root, path, level, channel)
+            return _checked(arr, path), geo
+        arrays = {}
 
-    def visit(name, obj):  # returning anything but None would stop the walk
-        if isinstance(obj, zarr.Array):
-            arrays[name] = obj.shape
+        def visit(name, obj):  # returning anything but None would stop the walk
+            if isinstance(obj, zarr.Array):
+                arrays[name] = obj.shape
 
-    root.visititems(visit)
-    volumes = [n for n, s in arrays.items() if len(s) >= 3]
-    if array is None and len(volumes) != 1:
-        raise ReaderError(f"{path}: choose an array with array=; it holds {arrays or 'none'}")
-    name = array if array is not None else volumes[0]
-    if name.strip("/") not in arrays:
-        raise ReaderError(f"{path} has no array {name!r}; it holds {arrays or 'none'}")
-    arr = root[name]
-    return arr, _plain(arr, path, name, order)
+        root.visititems(visit)
+        volumes = [n for n, s in arrays.items() if len(s) >= 3]
+        if array is None and len(volumes) != 1:
+            raise ReaderError(f"{path}: choose an array with array=; it holds "
+                              f"{arrays or 'none'}")
+        name = array if array is not None else volumes[0]
+        if name.strip("/") not in arrays:
+            raise ReaderError(f"{path} has no array {name!r}; it holds {arrays or 'none'}")
+        arr = root[name]
+        return _checked(arr, path), _plain(arr, path, name, order)
+
+
+def _checked(arr, path):
+    """``arr``, refused when its metadata cannot describe data (chunks below 1); a Blosc
+    compressor is wrapped so that each chunk's header is checked before c-blosc reads it."""
+    if any(int(c) < 1 for c in arr.chunks):
+        raise ReaderError(f"{path}: array {arr.name or '/'} has chunks {arr.chunks}; every "
+                          "chunk size must be at least 1 (damaged .zarray)")
+    codec = arr.compressor
+    if codec is not None and codec.codec_id == "blosc" and not arr.filters:
+        arr._compressor = CheckedBlosc(codec, int(np.prod(arr.chunks)) * arr.dtype.itemsize,
+                                       f"{path}: array {arr.name or '/'}")
+    return arr
+
+
+class CheckedBlosc:
+    """numcodecs' Blosc codec that first checks a chunk's 16-byte header: a damaged header
+    (sizes that are not a whole chunk, a zero block size) makes c-blosc write past its
+    buffer and crash the process; here it is a ReaderError naming the array."""
+
+    def __init__(self, codec, nbytes: int, where: str):
+        self.codec, self.nbytes, self.where = codec, nbytes, where
+
+    def decode(self, buf, out=None):
+        data = memoryview(buf).cast("B")
+        # the header: version, versionlz, flags, typesize (bytes), then uint32 nbytes,
+        # blocksize and cbytes, little-endian (c-blosc's blosc.h)
+        sizes = struct.unpack_from("<III", data, 4) if len(data) >= 16 else None
+        if sizes is not None:
+            sizes = (sizes[0], sizes[2], sizes[1])  # (bytes, compressed, block)
+        if sizes is None or sizes[0] != self.nbytes or sizes[1] != len(data) or \
+                not 0 < sizes[2] <= self.nbytes:
+            raise ReaderError(f"{self.where} has a damaged chunk: its Blosc header gives "
+                              f"(bytes, compressed, block) = {sizes}, a chunk holds "
+                              f"{self.nbytes} bytes in {len(data)} stored")
+        return self.codec.decode(buf, out)
+
+    def __getattr__(self, name):
+        return getattr(self.codec, name)
 
 
 def _plain(arr, path, name, order) -> dict:

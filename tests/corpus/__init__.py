@@ -96,9 +96,6 @@ class Case:
 
 
 CASES: list[Case] = []
-#: Cases whose library bug is known and still open (each module's ``KNOWN_OPEN`` list): they
-#: run as strict xfails, so a fix fails them until the name is taken off the list.
-KNOWN_OPEN: set[str] = set()
 
 
 def holds(condition, message: str = "") -> None:
@@ -118,20 +115,15 @@ def load_cases() -> list[Case]:
     """Every registered case (importing the ``cases_*`` modules registers them)."""
     for module in pkgutil.iter_modules([str(Path(__file__).parent)]):
         if module.name.startswith("cases_"):
-            loaded = importlib.import_module(f"{__name__}.{module.name}")
-            KNOWN_OPEN.update(getattr(loaded, "KNOWN_OPEN", ()))
+            importlib.import_module(f"{__name__}.{module.name}")
     names = [c.name for c in CASES]
     assert len(names) == len(set(names)), "two corpus cases share a name"
-    stray = KNOWN_OPEN - set(names)
-    assert not stray, f"KNOWN_OPEN names no case: {sorted(stray)}"
     return CASES
 
 
 def cases_of(tier: str) -> list:
     """pytest parameters for the cases of ``tier``, with their names as ids."""
-    open_bug = pytest.mark.xfail(strict=True, reason="a known open bug (KNOWN_OPEN)")
-    return [pytest.param(c, id=c.name, marks=[open_bug] if c.name in KNOWN_OPEN else [])
-            for c in load_cases() if c.tier == tier]
+    return [pytest.param(c, id=c.name) for c in load_cases() if c.tier == tier]
 
 
 def run(c: Case, tmp: Path) -> None:

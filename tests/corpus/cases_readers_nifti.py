@@ -7,7 +7,7 @@ import gzip
 import nibabel as nib
 import numpy as np
 
-from corpus import case
+from corpus import case, holds
 from corpus._readers import call, exact, frames, patched
 from volplot.errors import ReaderError
 
@@ -153,3 +153,13 @@ def _(tmp):
 @case("nifti: a 4-D time series", "accepted", check=frames(A, A + 1))
 def _(tmp):
     return call("load", _nii(tmp, a=np.stack([A, A + 1], axis=-1)))
+
+
+for entry in ("load", "info"):
+    @case(f"nifti: an xyzt_units code NIfTI does not define ({entry})", "accepted",
+          check=lambda r, tmp, entry=entry: holds(
+              (r.units if entry == "load" else r["units"]) == "", r))
+    def _(tmp, entry=entry):
+        path = _nii(tmp)
+        path.write_bytes(patched(path.read_bytes(), 123, bytes([0xF7])))  # xyzt_units byte
+        return call(entry, path)

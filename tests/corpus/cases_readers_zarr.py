@@ -63,7 +63,8 @@ def _(tmp):
 
 
 @case("zarr: a damaged chunk", "corrupt", raises=ReaderError,
-      match=r"v\.zarr: not a readable zarr file .*decompression")
+      match=r"v\.zarr: array / has a damaged chunk: its Blosc header gives .* = None, a chunk "
+            r"holds 48 bytes in 7 stored")
 def _(tmp):
     path = _plain(tmp)
     (path / "0.0.0").write_bytes(b"garbage")
@@ -179,3 +180,41 @@ def _(tmp):
     return call("load", _ome(tmp, transforms=[{"type": "scale", "scale": [3, 2, 0.5]},
                                               {"type": "translation",
                                                "translation": [3, 2, 1]}]))
+
+
+def _group(tmp, name, edit=None, attrs=None):
+    """A group with one (2, 3, 4) array ``0``; ``edit`` merged into its .zarray, ``attrs``
+    written as the group's .zattrs text."""
+    root = zarr.open_group(str(tmp / name), mode="w")
+    root.create_dataset("0", data=np.zeros((2, 3, 4), np.uint16), chunks=(2, 3, 4))
+    meta = tmp / name / "0" / ".zarray"
+    if edit:
+        meta.write_text(json.dumps({**json.loads(meta.read_text()), **edit}))
+    if attrs is not None:
+        (tmp / name / ".zattrs").write_bytes(attrs)
+    return tmp / name
+
+
+for label, kw, match in [
+    ("a group .zattrs that is not JSON", {"attrs": b"{"}, r"g\.zarr: not a readable zarr"),
+    ("a group .zattrs that is not UTF-8", {"attrs": b"\xff\xfe{}"}, r"g\.zarr: not a readable"),
+    ("an unknown codec", {"edit": {"compressor": {"id": "nope"}}}, r"g\.zarr: .*nope"),
+    ("a misspelt codec option", {"edit": {"compressor": {"id": "zlib", "levle": 1}}},
+     r"g\.zarr: not a readable zarr"),
+    ("zarr_format 1", {"edit": {"zarr_format": 1}}, r"g\.zarr: not a readable zarr"),
+    ("chunks of 0", {"edit": {"chunks": [0, 3, 4]}}, r"chunks \[0, 3, 4\]|chunks \(0, 3, 4\)"),
+]:
+    for entry in ("load", "info"):
+        case(f"zarr: {label} ({entry})", "raw-exception", raises=ReaderError, match=match)(
+            lambda tmp, kw=kw, entry=entry: call(entry, _group(tmp, "g.zarr", **kw)))
+
+
+@case("zarr: a Blosc header claiming more than a chunk", "corrupt", raises=ReaderError,
+      match=r"has a damaged chunk: its Blosc header gives \(bytes, compressed, block\) = "
+            r"\(\d+, \d+, \d+\), a chunk holds 48 bytes")
+def _(tmp):
+    path = _plain(tmp)
+    chunk = bytearray((path / "0.0.0").read_bytes())
+    chunk[4:16] = b"    3,\n     "  # text over the sizes: a fuzzer's find that crashed c-blosc
+    (path / "0.0.0").write_bytes(bytes(chunk))
+    return call("load", path)
