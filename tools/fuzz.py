@@ -30,8 +30,9 @@ sys.path.insert(0, str(DRIVER.parent))
 from seeds import TARGETS  # noqa: E402
 
 ARTIFACTS = ("exception-", "crash-", "timeout-", "oom-", "leak-")
-#: Native faults inside a library, which no Python-level bound can stop (docs/robustness.md,
-#: "Open"): in these targets a crash, hang or memory stop is reported as known, not failed
+#: Native faults inside a library, which no Python-level bound can stop: volplot reads these
+#: formats in a child process (readers.isolated; the fuzzers run the readers in-process, to
+#: see their code), so a crash, hang or memory stop here is reported as known, not failed
 #: on. Python exceptions (``exception-``) in them still fail, as everywhere.
 UPSTREAM = {
     "vdb": "OpenVDB trusts the counts in a grid's tree (a hang, or the allocation it claims)",
@@ -47,7 +48,8 @@ def fuzz(target: str, run: Path, seconds: int, timeout: int, rss_mb: int) -> dic
     """Fuzz one target; its executions, rate, coverage, corpus size and findings."""
     out = run / target
     out.mkdir(parents=True)
-    env = {**os.environ, "VOLPLOT_FUZZ_OUT": str(out), "VOLPLOT_MAX_VOXELS": "4e6"}
+    env = {**os.environ, "VOLPLOT_FUZZ_OUT": str(out), "VOLPLOT_MAX_VOXELS": "4e6",
+           "VOLPLOT_READER_CHILD": "1"}  # the readers' own code, in-process, instrumented
     stats = {"target": target, "runs": 0, "seconds": 0, "cov": "", "corpus": "", "errors": []}
     deadline = time.monotonic() + seconds
     with tempfile.TemporaryDirectory(prefix=f"volplot-corpus-{target}-") as corpus:

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import ReaderError
+from . import isolated
 
 if TYPE_CHECKING:
     from ..volume import Volume
@@ -59,9 +60,16 @@ def load(path, **options) -> Volume | list[Volume]:
 
 
 def _load_one(path: Path, options: dict) -> list:
-    """One file's Volumes; every error names the file."""
+    """One file's Volumes; every error names the file. Readers whose libraries a damaged
+    file can hang or crash work in a child process first (readers.isolated)."""
     with _naming(path):
-        return _reader(path).load(path, **options)
+        reader = _reader(path)
+        kind = reader.__name__.rsplit(".", 1)[-1]
+        if isolated.wanted(kind):
+            if "load" in isolated.ISOLATED[kind]:
+                return isolated.run(kind, "load", path, options)
+            isolated.run(kind, "info", path, options)
+        return reader.load(path, **options)
 
 
 @contextlib.contextmanager
@@ -126,7 +134,11 @@ def info(path, **options) -> dict:
 
 def _info_one(path: Path, options: dict) -> dict:
     with _naming(path):
-        return _reader(path).info(path, **options)
+        reader = _reader(path)
+        kind = reader.__name__.rsplit(".", 1)[-1]
+        if isolated.wanted(kind):
+            return isolated.run(kind, "info", path, options)
+        return reader.info(path, **options)
 
 
 def family(path) -> str:

@@ -34,6 +34,7 @@ CLASSES = {
     "parameters": "parameters changed without a word",
     "raw-exception": "raw exceptions and tracebacks",
     "special-file": "hangs on special files",
+    "native": "hangs and crashes inside C libraries",
     "memory": "memory never given back",
     "message": "unclear messages",
     "corrupt": "corrupt or foreign files",
@@ -70,7 +71,8 @@ class Case:
     of ``raises`` (with ``match``, a regex searched in the message) and ``check`` (called
     with the result and ``tmp``; asserts the exact result) is given; ``warns``/``warn_match``
     add a warning the call must give; ``after(tmp)`` asserts what must hold afterwards
-    (nothing lost: an old file intact, no temporary files left)."""
+    (nothing lost: an old file intact, no temporary files left); ``env`` holds environment
+    variables set for the call."""
 
     name: str
     kind: str
@@ -81,6 +83,7 @@ class Case:
     warns: type[Warning] | None = None
     warn_match: str = ""
     after: Callable[[Path], None] | None = None
+    env: dict | None = None
     tier: str = "unit"
     root: bool = False
     seconds: int = 20
@@ -133,7 +136,8 @@ def run(c: Case, tmp: Path) -> None:
             pytest.fail(f"{c.name} needs root, which CI has")
         pytest.skip("needs root (mounts, chattr, other users); CI runs it as root")
     call = c.make(tmp)
-    with bounded(c.seconds, c.peak_mib), warnings.catch_warnings(record=True) as seen:
+    with bounded(c.seconds, c.peak_mib), warnings.catch_warnings(record=True) as seen, \
+            _environment(c.env or {}):
         warnings.simplefilter("always")
         if c.raises is not None:
             with pytest.raises(c.raises, match=c.match):
@@ -148,6 +152,20 @@ def run(c: Case, tmp: Path) -> None:
         c.check(result, tmp)
     if c.after is not None:
         c.after(tmp)
+
+
+@contextmanager
+def _environment(variables: dict):
+    old = {k: os.environ.get(k) for k in variables}
+    os.environ.update(variables)
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
 
 def _search(pattern: str, text: str) -> bool:
