@@ -1,40 +1,18 @@
 """Bad input ends in a clear error, never a hang or a memory blow-up (issue: bad input and
-faults; the start of its corpus). Every case runs under a time bound (SIGALRM) and a
-memory bound (tracemalloc's peak)."""
+faults; the start of its corpus, which tests/corpus continues). Every case runs under the
+corpus's time and memory bound (``corpus.bounded``)."""
 
 import os
-import signal
-import tracemalloc
-from contextlib import contextmanager
 
 import numpy as np
 import pytest
+from corpus import bounded
 
 import volplot
 import volplot.volume
 from volplot.errors import ReaderError, VolumeError
 
-SECONDS = 20
 MIB = 2**20
-
-
-@contextmanager
-def bounded(seconds=SECONDS, peak_mib=64):
-    """Fail instead of hanging past ``seconds`` or allocating more than ``peak_mib``."""
-    def expire(*_):
-        raise TimeoutError(f"the case ran past {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, expire)
-    signal.alarm(seconds)
-    tracemalloc.start()
-    try:
-        yield
-    finally:
-        peak = tracemalloc.get_traced_memory()[1]
-        tracemalloc.stop()
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
-    assert peak < peak_mib * MIB, f"peak {peak / MIB:.0f} MiB > {peak_mib} MiB"
 
 
 @pytest.fixture
@@ -273,3 +251,24 @@ def test_a_truncated_tiff_is_refused_and_a_whole_one_read_exactly(tmp_path):
                 entry(tmp_path / "cut.tif")
         v = volplot.load(tmp_path / "s.tif")
     assert np.array_equal(v.array(), a.transpose(2, 1, 0))
+
+
+def test_slabs_of_a_chunked_store_follow_its_chunks_along_x():
+    """Each x-slab is whole chunks, so each chunk is read once, not once per slab through it;
+    a chunk too wide for twice the slab size keeps the budget's slabs instead."""
+    class Store:
+        def __init__(self, chunks):
+            self.shape, self.dtype, self.chunks, self.reads = (96, 64, 64), np.dtype("f4"), \
+                chunks, []
+
+        def __getitem__(self, key):
+            self.reads.append((key.start, key.stop))
+            return np.zeros((key.stop - key.start, 64, 64), np.float32)
+
+    per_x = 64 * 64 * 4
+    narrow = Store((24, 64, 64))
+    list(volplot.volume._slabs(narrow, narrow.shape, 16 * per_x))  # budget: 16 x-planes
+    assert narrow.reads == [(0, 24), (24, 48), (48, 72), (72, 96)]
+    wide = Store((48, 64, 64))  # 48 planes > 2 × 16: the budget's slabs
+    list(volplot.volume._slabs(wide, wide.shape, 16 * per_x))
+    assert wide.reads[:2] == [(0, 16), (16, 32)]
