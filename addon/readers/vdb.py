@@ -56,7 +56,8 @@ def info(path, grid: str | None = None, **_) -> dict:
     shape = saved.get("shape", [h - a + 1 for a, h in zip(lo, hi)])
     if min(shape) < 1:
         raise ReaderError(f"{path}: grid {meta['name']!r} has no active voxels")
-    vrange = (meta["value_min"], meta["value_max"]) if "value_min" in meta else None
+    vrange = tuple(meta.get(k) for k in ("value_min", "value_max"))
+    vrange = vrange if all(isinstance(v, (int, float)) for v in vrange) else None  # else damaged
     return describe(path, "vdb", shape, "float32", saved.get("spacing"), saved.get("origin"),
                     meta.get("units", ""), grid=meta["name"], value_range=vrange,
                     grids=names)

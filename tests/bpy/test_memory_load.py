@@ -30,15 +30,25 @@ def counts() -> dict:
     return {kind: len(getattr(bpy.data, kind)) for kind in BLOCKS}
 
 
-def blender_keeps(path: Path) -> None:
-    """What Blender alone does with a grid file: evaluate it in a Volume, then remove it."""
+def blender_keeps(path: Path, scene) -> None:
+    """What Blender alone does with a grid file: a Volume reading it, rendered by Cycles
+    (16 px, one sample), then removed."""
     data = bpy.data.volumes.new("baseline")
     data.filepath = str(path)
     obj = bpy.data.objects.new("baseline", data)
-    bpy.context.scene.collection.objects.link(obj)
-    bpy.context.evaluated_depsgraph_get().update()
+    camera = bpy.data.objects.new("baseline camera", bpy.data.cameras.new("baseline camera"))
+    camera.location, camera.rotation_euler = (0.5, -3.0, 0.5), (1.5708, 0.0, 0.0)
+    for o in (obj, camera):
+        scene.collection.objects.link(o)
+    scene.camera, scene.render.engine = camera, "CYCLES"
+    scene.render.resolution_x = scene.render.resolution_y = 16
+    scene.cycles.samples = 1
+    bpy.ops.render.render(scene=scene.name)
+    cam_data = camera.data
     bpy.data.objects.remove(obj)
+    bpy.data.objects.remove(camera)
     bpy.data.volumes.remove(data)
+    bpy.data.cameras.remove(cam_data)
     bpy.context.evaluated_depsgraph_get().update()
 
 
@@ -51,15 +61,15 @@ def test_fifty_plots_rendered_and_deleted_give_their_memory_back(empty_scene, tm
     """Half the plots are deleted with Plot.remove, half as a user does in Blender (delete
     the object, then File ▸ Clean Up ▸ Purge). Afterwards the data-blocks are as before and
     Python's heap is back where it started; the process keeps no more per plot than
-    Blender's own VDB file cache keeps for a grid file of the same size (measured first, in
-    this process: Blender keeps every grid file it evaluated until it quits)."""
+    Blender alone keeps for a grid file of the same size that it rendered (measured first,
+    in this process: Blender keeps every grid file it evaluated until it quits)."""
     side, plots = 64, 50
     rng = np.random.default_rng(0)
     baseline = []
     for _ in range(12):
         vol = volplot.Volume.from_array(rng.random((side,) * 3, dtype=np.float32),
                                         name="density")
-        blender_keeps(grid_file(vol, tmp_path))
+        blender_keeps(grid_file(vol, tmp_path), empty_scene)
         gc.collect()
         baseline.append(rss())
     before = None  # after the first plot: the scene camera it adds is reused by the others

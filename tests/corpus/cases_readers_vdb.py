@@ -8,7 +8,7 @@ import json
 import numpy as np
 
 import volplot
-from corpus import case
+from corpus import case, holds
 from corpus._readers import call, described, exact, patched
 from volplot.errors import ReaderError
 from volplot.vdb import openvdb_module
@@ -164,3 +164,13 @@ def _(tmp):
                       grids=["density"], value_range=(1.0, 24.0)))
 def _(tmp):
     return call("info", _vdb(tmp))
+
+
+@case("vdb: value_min without value_max in a grid's metadata (info)", "accepted",
+      check=lambda d, tmp: holds(d.get("value_range") is None and d["shape"] == (2, 2, 2), d))
+def _(tmp):
+    path = tmp / "v.vdb"
+    volplot.write_vdb(path, volplot.Volume.from_array(np.ones((2, 2, 2), np.float32)))
+    data = path.read_bytes()
+    path.write_bytes(data.replace(b"value_max", b"value_mox"))  # a fuzzer's one-byte change
+    return call("info", path)
