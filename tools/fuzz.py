@@ -44,7 +44,8 @@ CAUSES = ("ERROR: libFuzzer", "ALARM: working on the last Unit", "deadly signal"
 MAX_STARTS = 4
 
 
-def fuzz(target: str, run: Path, seconds: int, timeout: int, rss_mb: int) -> dict:
+def fuzz(target: str, run: Path, seconds: int, timeout: int, rss_mb: int,
+         seed: int = 0) -> dict:
     """Fuzz one target; its executions, rate, coverage, corpus size and findings."""
     out = run / target
     out.mkdir(parents=True)
@@ -59,7 +60,8 @@ def fuzz(target: str, run: Path, seconds: int, timeout: int, rss_mb: int) -> dic
                 break
             log = out / f"log-{start}.txt"
             flags = [f"-max_total_time={max(left, 1)}", f"-timeout={timeout}",
-                     f"-rss_limit_mb={rss_mb}", f"-artifact_prefix={out}/"]
+                     f"-rss_limit_mb={rss_mb}", f"-artifact_prefix={out}/",
+                     *([f"-seed={seed + start}"] if seed else [])]
             before, started = set(out.iterdir()), time.monotonic()
             with open(log, "w") as f:
                 try:
@@ -145,11 +147,13 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=int, default=2, help="targets fuzzed at once")
     parser.add_argument("--timeout", type=int, default=10, help="seconds one input may take")
     parser.add_argument("--rss-mb", type=int, default=3072, help="memory limit per process")
+    parser.add_argument("--seed", type=int, default=0, help="libFuzzer's seed (0: random); "
+                        "a fixed one repeats the same mutations, as CI does")
     args = parser.parse_args(argv)
     run = OUT / f"run-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
     with ThreadPoolExecutor(max(1, args.jobs)) as pool:
-        results = list(pool.map(lambda t: fuzz(t, run, args.seconds, args.timeout, args.rss_mb),
-                                args.targets))
+        results = list(pool.map(lambda t: fuzz(t, run, args.seconds, args.timeout, args.rss_mb,
+                                                args.seed), args.targets))
     print(f"logs and findings: {run.relative_to(ROOT)}")
     return report(results)
 

@@ -20,6 +20,7 @@ def test_fuzz_targets_find_nothing():
                     "(requirements.txt)")
     seconds = os.environ.get("VOLPLOT_FUZZ_SECONDS") or (
         "60" if os.environ.get("CI") == "true" else "3")
-    run = subprocess.run([sys.executable, str(RUNNER), "--seconds", seconds, "--jobs", "2"],
-                         capture_output=True, text=True)
+    seed = ["--seed", "1"] if os.environ.get("CI") == "true" else []  # CI: the same mutations
+    run = subprocess.run([sys.executable, str(RUNNER), "--seconds", seconds, "--jobs", "2",
+                          *seed], capture_output=True, text=True)
     assert run.returncode == 0, f"tools/fuzz.py found something:\n{run.stdout}{run.stderr}"
