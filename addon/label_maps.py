@@ -24,9 +24,13 @@ MAX_CLASSES = 64
 def looks_like_labels(volume: Volume) -> bool:
     """Integer (or bool) values spanning fewer than MAX_CLASSES classes, not yet loaded as
     labels: a segmentation or a mask more likely than a measured field."""
-    kind = np.dtype(volume.provenance.get("dtype", volume.data.dtype)).kind
     lo, hi = volume.value_range
-    return not volume.is_labels and kind in "biu" and 0 < hi - lo < MAX_CLASSES
+    return not volume.is_labels and _integer(volume) and 0 < hi - lo < MAX_CLASSES
+
+
+def _integer(volume: Volume) -> bool:
+    """Whether the source data were integers or bools (before they became a float32 grid)."""
+    return np.dtype(volume.provenance.get("dtype", volume.data.dtype)).kind in "biu"
 
 
 def label_transfer_function(volume: Volume, palette: str | None = None):
@@ -43,8 +47,7 @@ def reconcile(volume: Volume, tf) -> Volume:
     scalar TF on what looks like a label map, a warning names the fix."""
     label_tf = tf.interpolation == "constant"
     if label_tf and not volume.is_labels:
-        kind = np.dtype(volume.provenance.get("dtype", volume.data.dtype)).kind
-        if kind in "biu":
+        if _integer(volume):
             warnings.warn(f"{volume.name!r}: a label transfer function on integer data; "
                           "plotted as a label map (labels=True), each voxel one class",
                           UserWarning, stacklevel=3)

@@ -9,22 +9,13 @@ from __future__ import annotations
 import argparse
 import os
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+from timing import best
 
 import volplot
 from volplot.readers import isolated
-
-
-def _best(fn, repeat: int = 3) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
@@ -39,10 +30,10 @@ def main() -> None:
             a = np.random.default_rng(0).random((n, n, n), dtype=np.float32)
             volplot.write_vdb(path, volplot.Volume.from_array(a))
             del a
-            child = _best(lambda path=path: volplot.load(path))
+            child = best(lambda path=path: volplot.load(path))
             os.environ[isolated.CHILD] = "1"
             try:
-                inline = _best(lambda path=path: volplot.load(path))
+                inline = best(lambda path=path: volplot.load(path))
             finally:
                 del os.environ[isolated.CHILD]
         print(f"| {n} | {n**3 * 4 / 2**20:.0f} | {inline:.3f} | {child:.3f} | "

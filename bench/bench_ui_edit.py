@@ -14,18 +14,10 @@ import argparse
 import time
 
 import numpy as np
+from timing import best
 
 import volplot
 from volplot import data_summary, histogram_image, retune, tf_settings
-
-
-def _best(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def _row(n: int, repeat: int) -> str:
@@ -36,7 +28,7 @@ def _row(n: int, repeat: int) -> str:
     p = volplot.plot(vol, resolution=(64, 64), empty=True)
     plot_s = time.perf_counter() - t0
     summary = data_summary.summarize(vol)
-    summary_s = _best(lambda: data_summary.summarize(vol), repeat)
+    summary_s = best(lambda: data_summary.summarize(vol), repeat)
     p.object[retune.SUMMARY_KEY] = data_summary.dumps(summary)
     settings = tf_settings.for_plot(p.tf, p.unit_distance, "viridis")
     cmaps = iter(["magma", "viridis"] * (repeat + 1))
@@ -46,9 +38,9 @@ def _row(n: int, repeat: int) -> str:
         retune.retune(p.object, tf_settings.build(settings, summary))
 
     edit()  # the first edit reads the grid file once (kept in memory afterwards)
-    edit_s = _best(edit, repeat)
+    edit_s = best(edit, repeat)
     tf = tf_settings.build(settings, summary)
-    hist_ms = 1e3 * _best(lambda: histogram_image.draw(summary, tf, (240, 200)), repeat)
+    hist_ms = 1e3 * best(lambda: histogram_image.draw(summary, tf, (240, 200)), repeat)
     return (f"{n:>5} {plot_s:>8.3f} {edit_s:>8.3f} {edit_s / plot_s:>9.2f} "
             f"{summary_s:>9.3f} {hist_ms:>12.1f}")
 
