@@ -44,3 +44,26 @@ def linear_to_srgb(lin):
     a = np.abs(lin)
     out = np.where(a <= _LINEAR_KNEE, a * 12.92, 1.055 * a ** (1 / 2.4) - 0.055)
     return (np.sign(lin) * out).astype(lin.dtype, copy=False)
+
+
+def error_units(linear_tolerance: float, srgb_tolerance: float = 1 / 255):
+    """A map of linear values in which one unit is the tighter of the two tolerances: the
+    sRGB error over ``srgb_tolerance`` where sRGB is steeper (dark colours), the linear
+    error over ``linear_tolerance`` above. A ramp fit minimax in it meets both tolerances
+    when its worst error is ≤ 1.
+
+    >>> m = error_units(1e-3)  # 0.001 linear near white, 1e-4 near black = 12.92e-4 sRGB
+    >>> round(float(m(0.9) - m(0.899)), 6), round(float(m(0.0011) - m(0.001)), 3)
+    (1.0, 0.329)
+    """
+    # sRGB's slope above its linear toe is 1.055/2.4 · x^(1/2.4 − 1); where it is the
+    # larger term, x is below the crossover xc.
+    xc = max((srgb_tolerance / linear_tolerance / (1.055 / 2.4)) ** (-2.4 / 1.4), _LINEAR_KNEE)
+    sc = float(linear_to_srgb(np.float64(xc)))
+
+    def metric(v):
+        v = np.asarray(v, np.float64)
+        return np.where(v <= xc, linear_to_srgb(np.minimum(v, xc)) / srgb_tolerance,
+                        sc / srgb_tolerance + (v - xc) / linear_tolerance)
+
+    return metric

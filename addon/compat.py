@@ -11,12 +11,16 @@ VERSION = tuple(bpy.app.version)
 
 #: Where Cycles samples voxel (i, j, k), in voxels past ``grid transform · (i, j, k)``:
 #: Blender 5.0 samples the centre itself; 4.x samples half a voxel further along every axis
-#: (measured on 4.3: an asymmetric slab renders centred, and shifting the object back by
-#: half a voxel brings orthographic and perspective checks to RMSE 5e-6).
+#: (measured on Debian's 4.3 and on the bpy 4.2.23 wheel, which differ in build: a slab
+#: against one face of its grid is 0.09 RMSE off in axis views without the shift, 9e-4
+#: with it). A version difference.
 VOXEL_SAMPLE_OFFSET = 0.0 if VERSION >= (5, 0, 0) else 0.5
 
 
-#: Blender 4.x reads inactive voxels as 0 instead of the grid background.
+#: Debian's 4.3 (built without NanoVDB) reads inactive voxels as 0 instead of the grid
+#: background; the bpy 4.2.23 wheel (with NanoVDB) reads the background, so this is a build
+#: difference. The one-voxel ring volplot writes for it is right on both (CT air at
+#: −1000 HU: check RMSE 1.1e-3 with and without it on 4.2), so every 4.x gets it.
 INACTIVE_READ_AS_ZERO = VERSION < (5, 0, 0)
 
 

@@ -24,24 +24,27 @@ from __future__ import annotations
 
 import numpy as np
 
+from .ramp_fit import CYCLES_RAMP_TABLE as _TABLE
 from .volume import Volume
 
-#: Cycles bakes a Color Ramp into this many samples; culling keeps one table cell away from
-#: the first visible value, whatever the lookup's rounding.
-_TABLE = 256
+# Culling keeps one cell of Cycles' ramp table away from the first visible value, whatever
+# the lookup's rounding.
 #: Points per table cell at which the zero set is also checked (narrow stops between samples).
 _FINE = 16
 #: Volumes above this many voxels are not culled (culling holds a full in-memory copy).
 MAX_VOXELS = 512**3
 
 
-def hidden_interval(tf, background: float) -> tuple[float, float] | None:
+def hidden_interval(tf, background: float, window=(0.0, 1.0)) -> tuple[float, float] | None:
     """The widest data interval around ``background`` that ``tf`` shows with zero opacity
     (ends may be ±inf), shrunk by one ramp-table cell; None when the background is visible
-    (culling then keeps every voxel)."""
+    (culling then keeps every voxel). ``window``: where t ∈ [0, 1] lies on the ramps'
+    input (RampSpec.window), which Cycles' table samples evenly."""
+    u0, u1 = (float(w) for w in window)
     n = (_TABLE - 1) * _FINE + 1
-    t = np.linspace(0.0, 1.0, n)
-    zero = tf._evaluate_t(t)[1] == 0.0
+    u = np.linspace(0.0, 1.0, n)  # the ramps' input, as Cycles' table samples it
+    t = (u - u0) / (u1 - u0)
+    zero = tf._evaluate_t(np.clip(t, 0.0, 1.0))[1] == 0.0
     table = zero[::_FINE]  # Cycles' table, interpolated: zero only between zero samples
     j = np.arange(n) // _FINE
     zero &= table[j] & (table[np.minimum(j + 1, _TABLE - 1)] | (np.arange(n) % _FINE == 0))
@@ -55,7 +58,7 @@ def hidden_interval(tf, background: float) -> tuple[float, float] | None:
             return None
         k = 0 if tb < 0 else n - 1
     else:
-        k = int(round(tb * (n - 1)))
+        k = int(round((u0 + tb * (u1 - u0)) * (n - 1)))
         if not zero[k]:
             return None
     lo_k, hi_k = k, k
@@ -63,7 +66,7 @@ def hidden_interval(tf, background: float) -> tuple[float, float] | None:
         lo_k -= 1
     while hi_k < n - 1 and zero[hi_k + 1]:
         hi_k += 1
-    cell = 1.0 / (_TABLE - 1)
+    cell = 1.0 / (_TABLE - 1) / (u1 - u0)  # one table cell, in t
     if tb < 0 and not zero[0]:  # only the region below the range is hidden
         lo_t, hi_t = -np.inf, -cell
     elif tb > 1 and not zero[-1]:

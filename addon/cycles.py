@@ -19,6 +19,7 @@ import bpy
 import numpy as np
 
 from .atomic import replacing
+from .build_probe import require_grid_volumes
 from .errors import RenderError, WriteError
 from .file_checks import check_image
 from .pixel_filter import downsample
@@ -68,6 +69,7 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
     for obj in scene.objects:
         if obj.type == "VOLUME":
             if PROP_KEY in obj:
+                require_grid_volumes()
                 refresh_culling(obj)
                 warn_visible_background(obj)
             check_grid_binding(obj)

@@ -33,6 +33,7 @@ from .scene import (
     check_clip_planes,
     grid_path,
     new_scene,
+    ramp_window,
     read_camera,
     read_clips,
     read_material,
@@ -183,7 +184,8 @@ class Plot:
         from .caster import Raycaster
         from .pixel_filter import filter_offsets
 
-        tf = read_material(self.object.data.materials[0])[0].tabulated()
+        material = self.object.data.materials[0]
+        tf = read_material(material)[0].tabulated(window=ramp_window(material))
         camera = camera or read_camera(self.scene)
         setup = {k: options.pop(k) for k in _CASTER_SETUP if k in options}
         offsets = [(0.0, 0.0, 1.0)]

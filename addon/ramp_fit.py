@@ -4,7 +4,7 @@ Two steps, both aimed at the largest per-channel error (minimax), measured at th
 samples, which is where a piecewise-linear target deviates most:
 
 1. *Positions*: an exact dynamic programme picks the subset of samples whose chords have
-   the least worst error (segments up to ``_WINDOW`` samples long; error linearised
+   the least worst error (segments up to ``_SEGMENT`` samples long; error linearised
    through the metric's slope, which is exact to first order at the 1/255 scale).
 2. *Values*: stop values move off the curve by Lawson's iteratively reweighted least
    squares, which roughly halves the error of a convex stretch; they stay within each
@@ -26,9 +26,12 @@ import numpy as np
 from .errors import TransferFunctionError
 
 MAX_STOPS = 32  # Blender's Color Ramp limit
-#: Cycles bakes every Color Ramp into this many evenly spaced samples and interpolates them.
-CYCLES_RAMP_TABLE = 256
-_WINDOW = 32  # longest segment, in samples, the position search considers (at least)
+#: Cycles bakes every Color Ramp into this many evenly spaced samples (t = i/256: its
+#: RAMP_TABLE_SIZE 256, plus one) and interpolates them linearly. Measured on the bpy 4.2.23
+#: and 5.0.1 wheels (tests/bpy/test_fidelity.py: a kink between two samples): 256 samples
+#: at i/255 put a threshold's onset up to one cell late and missed 8-bit renders by 10/255.
+CYCLES_RAMP_TABLE = 257
+_SEGMENT = 32  # longest segment, in samples, the position search considers (at least)
 _LAWSON_ITERATIONS = 20
 
 
@@ -65,6 +68,24 @@ def fit_ramp(positions01, values, max_stops=MAX_STOPS, metric=None):
         stops = _values(x, v, metric, slope, idx)
     err = np.abs(metric(_at_samples(x, idx, stops)) - metric(v)).max(axis=0)
     return x[idx], (stops[:, 0] if single else stops), err
+
+
+def table_window(onset: float | None) -> tuple[float, float]:
+    """The part ``(u0, u1)`` of a ramp's input range [0, 1] that the data range maps onto,
+    so that t = ``onset`` (where opacity starts to rise from 0) falls on one of Cycles'
+    table samples u = i/256: the table then holds the kink exactly instead of spreading it
+    over a cell (u0 = 0, u1 = 1 when there is no onset or it is on a sample already).
+
+    >>> u0, u1 = table_window(180 / 255)
+    >>> k = (u0 + 180 / 255 * (u1 - u0)) * (CYCLES_RAMP_TABLE - 1)
+    >>> round(k, 9), u1
+    (181.0, 1.0)
+    """
+    cells = CYCLES_RAMP_TABLE - 1
+    if onset is None or not 0 < onset < 1:
+        return 0.0, 1.0
+    k = np.ceil(onset * cells - 1e-9)
+    return float((k / cells - onset) / (1.0 - onset)), 1.0
 
 
 def _hat(x, idx):
@@ -115,7 +136,7 @@ def _positions(x, v, slope, max_stops):
     """Exact min-max choice of stop indices (first and last included) by dynamic programming."""
     n = len(x)
     reach = -(-2 * (n - 1) // (max_stops - 1))  # twice the shortest even split: always feasible
-    window = min(n - 1, max(_WINDOW, reach))
+    window = min(n - 1, max(_SEGMENT, reach))
     # cost[b, d]: worst linearised error of the chord from sample b - d to sample b.
     cost = np.full((n, window + 1), np.inf)
     cost[1:, 1] = 0.0

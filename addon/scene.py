@@ -8,6 +8,7 @@ grid value s → t = (s − vmin)/(vmax − vmin) → Color Ramp c(t) and opacit
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -20,6 +21,7 @@ import numpy as np
 from . import compat, culling
 from .errors import SceneError
 from .material import FRAMES, GRADIENT_GRID, labels_spec, material_spec
+from .ramp_fit import interpolate
 from .render_settings import RenderSettings, preset
 from .vdb import write_vdb
 from .version import __version__
@@ -62,6 +64,40 @@ def grid_file(volume: Volume, folder: Path | None = None) -> Path:
     if not path.exists():
         write_vdb(path, volume, shell=True)
     return path
+
+
+#: Grid names that Blender or Cycles take for attributes of their own (standard mesh and
+#: volume attributes; "v" and "vel" as velocity): an Attribute node reading a grid of that
+#: name gets 0, and the plot renders black without a word. Measured on the bpy 5.0.1 wheel
+#: (tests/bpy/test_scene.py renders each); volplot writes such grids as NAME_grid.
+RESERVED_GRID_NAMES = frozenset({
+    "v", "vel", "N", "uv", "generated", "undeformed", "undisplaced", "pointiness", "tangent",
+    "tangent_sign", "vertex_color", "motion_P", "motion_N", "particle", "curve_intercept",
+    "curve_length", "curve_random", "point_random", "random_per_island", "ptex_face_id",
+    "ptex_uv", "shadow_transparency"})
+_RENAMED = "{}_grid"
+
+
+def blender_grid_name(name: str) -> str:
+    """The name volplot gives a grid in Blender's file (RESERVED_GRID_NAMES renamed)."""
+    return _RENAMED.format(name) if name in RESERVED_GRID_NAMES else name
+
+
+def user_grid_name(name: str) -> str:
+    """The inverse of blender_grid_name."""
+    base = name.removesuffix(_RENAMED.format(""))
+    return base if base != name and base in RESERVED_GRID_NAMES else name
+
+
+def _blender_names(volume: Volume, tf):
+    """The volume and TF with every grid named as Blender will read it."""
+    if not {volume.name, *volume.fields} & RESERVED_GRID_NAMES:
+        return volume, tf
+    fields = {blender_grid_name(k): v for k, v in volume.fields.items()}
+    volume = dataclasses.replace(volume, name=blender_grid_name(volume.name), fields=fields)
+    if tf.color_field:
+        tf = tf.replace(color_field=blender_grid_name(tf.color_field))
+    return volume, tf
 
 
 def _needs_ring(volume: Volume) -> bool:
@@ -128,6 +164,31 @@ def _fill_ramp(node, positions, values, interpolation: str) -> None:
         el.color = (*v[:3], 1.0) if v.size >= 3 else (1.0, 1.0, 1.0, float(v[0]))
 
 
+def _on_window(t, window):
+    """Ramp positions of stops at t ∈ [0, 1] when t maps onto ``window`` of the input."""
+    return window[0] + np.asarray(t, float) * (window[1] - window[0])
+
+
+def _off_window(positions, values, window):
+    """The inverse of _on_window for stops read back from a ramp: their t, cut to the
+    window (where the clamped input can reach) with the ramp's values at its ends."""
+    u0, u1 = window
+    t = (np.asarray(positions, float) - u0) / (u1 - u0)
+    inside = (t > 0) & (t < 1)
+    ends = interpolate(positions, values, [u0, u1])
+    return (np.concatenate([[0.0], t[inside], [1.0]]),
+            np.concatenate([ends[:1], np.asarray(values)[inside], ends[1:]]))
+
+
+def ramp_window(material) -> tuple[float, float]:
+    """Where the data range lies on the input of a volplot material's ramps (the data
+    Map Range's output range; RampSpec.window). A label map's material has none: (0, 1)."""
+    norm = material.node_tree.nodes.get("volplot.normalize")
+    if norm is None:
+        return 0.0, 1.0
+    return float(norm.inputs[3].default_value), float(norm.inputs[4].default_value)
+
+
 def _read_ramp(node, channels: int):
     els = node.color_ramp.elements
     pos = np.array([e.position for e in els])
@@ -136,12 +197,15 @@ def _read_ramp(node, channels: int):
 
 
 def build_material(tf, grid: str, unit_distance: float, material=None, clip_planes=(),
-                   clip_box=None, domain_box=None, mode: str = "emission", classes=None):
+                   clip_box=None, domain_box=None, mode: str = "emission", classes=None,
+                   voxel: float | None = None):
     """The emission–absorption material for a TransferFunction (created or rebuilt in place).
 
     ``domain_box`` (world min and max corners) limits the medium to where the field is
     defined; add_to_scene sets it when the grid background itself is not transparent.
     ``classes`` ((value, rgb_linear, alpha) per visible class) builds a label map instead.
+    ``voxel`` (the grid's smallest spacing) lets the opacity fit weigh α as one voxel's
+    opacity (TransferFunction.to_ramps).
     """
     from .ramp_fit import MAX_STOPS, fit_ramp
 
@@ -157,12 +221,16 @@ def build_material(tf, grid: str, unit_distance: float, material=None, clip_plan
     nodes, links = material_spec(tf, grid, unit_distance, clip_planes, clip_box, domain_box,
                                  mode)
     build_tree(mat.node_tree, nodes, links)
-    spec = tf.to_ramps(MAX_STOPS)
+    spec = tf.to_ramps(MAX_STOPS, voxel_depth=(voxel or unit_distance) / unit_distance)
     t = mat.node_tree.nodes
-    _fill_ramp(t["volplot.color_ramp"], spec.color_positions, spec.colors_linear,
-               spec.interpolation)
-    _fill_ramp(t["volplot.opacity_ramp"], spec.opacity_positions, spec.opacity_values,
-               spec.interpolation)
+    u0, u1 = spec.window
+    t["volplot.normalize"].inputs[3].default_value = u0
+    t["volplot.normalize"].inputs[4].default_value = u1
+    colour_window = (0.0, 1.0) if tf.color_field else spec.window
+    _fill_ramp(t["volplot.color_ramp"], _on_window(spec.color_positions, colour_window),
+               spec.colors_linear, spec.interpolation)
+    _fill_ramp(t["volplot.opacity_ramp"], _on_window(spec.opacity_positions, spec.window),
+               spec.opacity_values, spec.interpolation)
     if tf.gradient_ramp is not None:
         pos, val = tf.gradient_ramp
         g01 = (pos - pos[0]) / (pos[-1] - pos[0])
@@ -200,8 +268,16 @@ def read_material(material):
     f0, f1 = norm.inputs[1].default_value, norm.inputs[2].default_value
     probe = TransferFunction([1, 10], [[0, 0, 0]] * 2, [1, 10], [0, 0], 1, 10, **fields)
     vmin, vmax = (float(v) for v in probe._inverse(np.array([f0, f1], float)))
+    u0, u1 = ramp_window(material)
+    if not 0.0 <= u0 < u1 <= 1.0:
+        raise SceneError(f"material {material.name!r}: its data Map Range maps onto "
+                         f"{u0:g}…{u1:g}; the ramps' input range is 0…1 (To Min < To Max)")
     cpos, colors, interp = _read_ramp(t["volplot.color_ramp"], 3)
     opos, alphas, _ = _read_ramp(t["volplot.opacity_ramp"], 1)
+    if (u0, u1) != (0.0, 1.0):
+        opos, alphas = _off_window(opos, alphas, (u0, u1))
+        if "volplot.color.attribute" not in t:
+            cpos, colors = _off_window(cpos, colors, (u0, u1))
     spec = RampSpec(color_positions=cpos, colors_linear=colors, opacity_positions=opos,
                     opacity_values=alphas, color_error=np.zeros(3), opacity_error=0.0,
                     interpolation=interp)
@@ -209,7 +285,7 @@ def read_material(material):
     outside = "transparent" if "volplot.outside" in t else "clamp"
     if "volplot.color.attribute" in t:
         cnorm = t["volplot.color.normalize"]
-        fields["color_field"] = t["volplot.color.attribute"].attribute_name
+        fields["color_field"] = user_grid_name(t["volplot.color.attribute"].attribute_name)
         fields["color_range"] = (cnorm.inputs[1].default_value, cnorm.inputs[2].default_value)
     if "volplot.gradient_ramp" in t:
         gnorm = t["volplot.gradient.normalize"]
@@ -307,7 +383,7 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     check_clip_box(clip_box, volume)
     clip_planes = check_clip_planes(clip_planes)
     ud = float(unit_distance or getattr(tf, "unit_distance", None) or volume.default_unit_distance)
-    volume = with_required_fields(volume, tf)
+    volume, tf = _blender_names(with_required_fields(volume, tf), tf)
     path = grid_file(volume, folder)
     obj = _scene_object(scene, name)
     data = obj.data if obj is not None else bpy.data.volumes.new(name)
@@ -317,7 +393,8 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     mat = data.materials[0] if len(data.materials) else None
     classes = label_classes(volume, tf) if volume.is_labels else None
     mat = build_material(tf, volume.name, ud, mat, clip_planes, clip_box,
-                         None if classes else _domain_box(volume, tf), mode, classes)
+                         None if classes else _domain_box(volume, tf), mode, classes,
+                         voxel=min(volume.spacing))
     if not len(data.materials):
         data.materials.append(mat)
     hidden = _hidden(mat, volume.background) if cull and not classes else None
@@ -414,7 +491,7 @@ def _hidden(material, background: float):
         tf = read_material(material)[0]
     except SceneError:  # no longer a volplot material: nothing is known to be hidden
         return None
-    return culling.hidden_interval(tf, background)
+    return culling.hidden_interval(tf, background, ramp_window(material))
 
 
 def _culled_file(volume: Volume, hidden, folder) -> Path | None:

@@ -33,17 +33,19 @@ import numpy as np
 from . import opacity as _opacity
 from .atomic import replacing
 from .colormaps import categorical_palette, get_colormap
-from .colorspace import linear_to_srgb, srgb_to_linear
+from .colorspace import error_units, linear_to_srgb, srgb_to_linear
 from .datastats import _finite, _percent, data_range, histogram
 from .errors import TransferFunctionError
 from .file_checks import check_json
-from .ramp_fit import CYCLES_RAMP_TABLE, MAX_STOPS, fit_ramp, interpolate
+from .ramp_fit import CYCLES_RAMP_TABLE, MAX_STOPS, fit_ramp, interpolate, table_window
 
 SCHEMA = "volplot.transfer_function"
 SCHEMA_VERSION = 1
 SCALES = ("linear", "log", "symlog")
 OUTSIDE = ("clamp", "transparent")
 INTERPOLATIONS = ("linear", "constant")
+#: Linear-RGB tolerances a colour fit tries, tightest first (TransferFunction._fit_colour).
+COLOUR_LINEAR_TOLERANCES = (2.5e-4, 5e-4, 1e-3, 2e-3)
 ALPHA_MAX = 1.0 - 1e-6  # α is clipped here before −ln(1 − α): σ stays finite (≈ 13.8 / unit)
 
 
@@ -54,7 +56,9 @@ class RampSpec:
     ``colors_linear`` (S, 3) go straight into ``element.color``; ``color_error`` is the
     largest per-channel deviation from the TransferFunction in sRGB, ``color_error_linear``
     the same in linear RGB, ``opacity_error`` in opacity; ``interpolation`` is the ramp's
-    ('LINEAR' or 'CONSTANT').
+    ('LINEAR' or 'CONSTANT'). ``window`` is the part of the ramps' input range that t ∈
+    [0, 1] maps onto (``ramp_fit.table_window``): a ramp stop at t lies at
+    ``window[0] + t · (window[1] − window[0])``.
     """
 
     color_positions: np.ndarray
@@ -65,6 +69,7 @@ class RampSpec:
     opacity_error: float
     interpolation: str = "LINEAR"
     color_error_linear: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    window: tuple = (0.0, 1.0)
 
 
 def _array(value, name, ndim):
@@ -328,32 +333,53 @@ class TransferFunction:
 
     # -- Blender's Color Ramp ------------------------------------------------------------
 
-    def tabulated(self, n=CYCLES_RAMP_TABLE):
-        """This TF as Cycles evaluates it: sampled at ``n`` evenly spaced t and interpolated
-        linearly between samples (Cycles bakes each Color Ramp into 256 samples).
+    def tabulated(self, n=CYCLES_RAMP_TABLE, window=(0.0, 1.0)):
+        """This TF as Cycles evaluates it: sampled at ``n`` evenly spaced points of the ramps'
+        input and interpolated linearly between them (Cycles bakes each Color Ramp into 257
+        samples). ``window`` is where t ∈ [0, 1] lies on that input (RampSpec.window);
+        samples outside it hold the end values, as a Color Ramp does past its stops.
 
         >>> tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1)
         >>> len(tf.tabulated().color_positions)
-        256
+        257
         """
         if self.interpolation == "constant":
             return self
-        t = np.linspace(0.0, 1.0, int(n))
-        rgb, alpha = self._evaluate_t(t)
+        t, alpha = self._table(window, lambda tt: self._evaluate_t(tt)[1], n)
+        tc, rgb = self._table((0.0, 1.0) if self.color_field else window,
+                              lambda tt: self._evaluate_t(tt)[0], n)
         gradient = self.gradient_ramp
         if gradient is not None:
-            g = gradient[0][0] + t * (gradient[0][-1] - gradient[0][0])
+            g = np.linspace(gradient[0][0], gradient[0][-1], int(n))
             gradient = (g, self.gradient_factor(g))
-        return self.replace(color_positions=self._color_denormalize(t),
+        return self.replace(color_positions=self._color_denormalize(tc),
                             colors=np.clip(linear_to_srgb(rgb), 0.0, 1.0),
                             opacity_positions=self.denormalize(t), opacity_values=alpha,
                             gradient_ramp=gradient)
 
+    @staticmethod
+    def _table(window, curve, n):
+        """(t, values): Cycles' table of ``curve`` (a function of t) as stops on t ∈ [0, 1]:
+        the samples inside the window, plus its two ends, where the (clamped) input reads
+        the blend of the samples around them."""
+        u0, u1 = (float(w) for w in window)
+        u = np.linspace(0.0, 1.0, int(n))
+        ts = (u - u0) / (u1 - u0)
+        values = curve(np.clip(ts, 0.0, 1.0))
+        inside = (ts > 0) & (ts < 1)
+        ends = interpolate(u, values, [u0, u1])
+        return (np.concatenate([[0.0], ts[inside], [1.0]]),
+                np.concatenate([ends[:1], values[inside], ends[1:]]))
 
-    def to_ramps(self, max_stops=MAX_STOPS):
+    def to_ramps(self, max_stops=MAX_STOPS, voxel_depth=1.0):
         """The Color Ramp stops for colour (linear RGB) and opacity, fitted to ``max_stops``.
 
         Stops lie on t ∈ [0, 1]; a TF with few enough stops is copied exactly (zero error).
+        Opacity is fitted in what the image is made of, the opacity of one voxel,
+        1 − (1 − α)^k with ``voxel_depth`` k = voxel size / unit distance (a dense voxel's
+        α near 1 is then fitted closely: its σ = −ln(1 − α) is what Cycles integrates). A
+        threshold (opacity 0 up to t = κ, rising after) keeps its kink: κ is a stop, and
+        ``window`` puts it on one of Cycles' table samples.
 
         >>> spec = TransferFunction.from_colormap("viridis", vmin=0, vmax=1).to_ramps()
         >>> len(spec.color_positions) <= 32 and float(spec.color_error.max()) <= 1 / 255
@@ -367,8 +393,8 @@ class TransferFunction:
                 f"a constant ramp holds at most {max_stops} stops; this one needs "
                 f"{max(len(ct), len(ot))} (fewer classes, or merge some)"
             )
-        pc, vc, _ = fit_ramp(ct, cv, max_stops, metric=linear_to_srgb)
-        po, vo, _ = fit_ramp(ot, ov, max_stops)
+        pc, vc = self._fit_colour(ct, cv, max_stops)
+        po, vo, onset = self._fit_opacity(ot, ov, max_stops, voxel_depth)
         fitted_c, fitted_o = self._lookup(pc, vc, ct), self._lookup(po, vo, ot)
         return RampSpec(
             color_positions=pc,
@@ -379,7 +405,38 @@ class TransferFunction:
             color_error_linear=np.abs(fitted_c - cv).max(axis=0),
             opacity_error=float(np.abs(fitted_o - ov).max()),
             interpolation="CONSTANT" if constant else "LINEAR",
+            window=(0.0, 1.0) if constant else table_window(onset),
         )
+
+    @staticmethod
+    def _fit_colour(t, rgb, max_stops):
+        """Colour stops fitted as closely in linear RGB (what Cycles emits and the image
+        adds up) as 8-bit sRGB allows: the tightest of COLOUR_LINEAR_TOLERANCES whose fit
+        still keeps every channel within 1/255 in sRGB; else the best sRGB fit."""
+        for tolerance in COLOUR_LINEAR_TOLERANCES:
+            pos, val, err = fit_ramp(t, rgb, max_stops, metric=error_units(tolerance))
+            if err.max() <= 1.0:
+                return pos, val
+        pos, val, _ = fit_ramp(t, rgb, max_stops, metric=linear_to_srgb)
+        return pos, val
+
+    def _fit_opacity(self, t, alpha, max_stops, voxel_depth):
+        """(positions, values, onset): the opacity stops, fitted in voxel opacity, with a
+        threshold's onset κ (None without one) kept as a stop."""
+        k = float(voxel_depth)
+        if not k > 0 or not np.isfinite(k):
+            raise TransferFunctionError(f"voxel_depth must be positive, got {voxel_depth}")
+
+        def metric(a):
+            return -np.expm1(k * np.log1p(-np.clip(a, 0.0, ALPHA_MAX)))
+
+        rising = np.flatnonzero(alpha > 0)
+        j = int(rising[0]) - 1 if rising.size else -1
+        if j < 1 or self.interpolation == "constant" or len(t) <= max_stops:
+            pos, val, _ = fit_ramp(t, alpha, max_stops, metric=metric)
+            return pos, val, (float(t[j]) if j >= 0 and len(t) <= max_stops else None)
+        pos, val, _ = fit_ramp(t[j:], alpha[j:], max_stops - 1, metric=metric)
+        return np.concatenate([[0.0], pos]), np.concatenate([[0.0], val]), float(t[j])
 
     def _stops01(self, t, values):
         """The stops cut to t ∈ [0, 1] (the ramp's input range), at least two of them.

@@ -9,6 +9,7 @@ anything was found (native faults of the libraries in UPSTREAM are reported, not
 2 when a target did not run.
 
     .venv/bin/python tools/fuzz.py --seconds 60 --jobs 2 [--targets raw tiff]
+    .venv/bin/python tools/fuzz.py --runs 10000 --seed 1   # as CI: the same inputs anywhere
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ ARTIFACTS = ("exception-", "crash-", "timeout-", "oom-", "leak-")
 UPSTREAM = {
     "vdb": "OpenVDB trusts the counts in a grid's tree (a hang, or the allocation it claims)",
     "hdf5": "libhdf5 loops on a damaged global heap behind a string attribute",
+    "vtk": "VTK's XML readers crash on a piece extent outside the whole extent",
 }
 NATIVE = ("crash-", "timeout-", "oom-")
 #: The start of libFuzzer's line saying what stopped it.
@@ -45,21 +47,26 @@ MAX_STARTS = 4
 
 
 def fuzz(target: str, run: Path, seconds: int, timeout: int, rss_mb: int,
-         seed: int = 0) -> dict:
-    """Fuzz one target; its executions, rate, coverage, corpus size and findings."""
+         seed: int = 0, runs: int = 0) -> dict:
+    """Fuzz one target for ``seconds``, or for ``runs`` executions where given (with a fixed
+    ``seed``, the same inputs on every machine); its executions, rate, coverage, corpus
+    size and findings."""
     out = run / target
     out.mkdir(parents=True)
     env = {**os.environ, "VOLPLOT_FUZZ_OUT": str(out), "VOLPLOT_MAX_VOXELS": "4e6",
-           "VOLPLOT_READER_CHILD": "1"}  # the readers' own code, in-process, instrumented
+           "VOLPLOT_READER_CHILD": "1",  # the readers' own code, in-process, instrumented
+           **({"PYTHONHASHSEED": "0"} if seed else {})}
     stats = {"target": target, "runs": 0, "seconds": 0, "cov": "", "corpus": "", "errors": []}
     deadline = time.monotonic() + seconds
     with tempfile.TemporaryDirectory(prefix=f"volplot-corpus-{target}-") as corpus:
         for start in range(MAX_STARTS):
             left = int(round(deadline - time.monotonic()))
-            if start and left < 1:
+            if start and (runs - stats["runs"] < 1 if runs else left < 1):
                 break
             log = out / f"log-{start}.txt"
-            flags = [f"-max_total_time={max(left, 1)}", f"-timeout={timeout}",
+            budget = (f"-runs={runs - stats['runs']}" if runs else
+                      f"-max_total_time={max(left, 1)}")
+            flags = [budget, f"-timeout={timeout}",
                      f"-rss_limit_mb={rss_mb}", f"-artifact_prefix={out}/",
                      *([f"-seed={seed + start}"] if seed else [])]
             before, started = set(out.iterdir()), time.monotonic()
@@ -67,7 +74,8 @@ def fuzz(target: str, run: Path, seconds: int, timeout: int, rss_mb: int,
                 try:
                     rc = subprocess.run([sys.executable, str(DRIVER), target, *flags, corpus],
                                         stdout=subprocess.DEVNULL, stderr=f, env=env, cwd=ROOT,
-                                        timeout=left + timeout + 300).returncode
+                                        timeout=(None if runs else left + timeout + 300)
+                                        ).returncode
                 except subprocess.TimeoutExpired:
                     rc = "killed (no answer from libFuzzer)"
             text = log.read_text(errors="replace")
@@ -142,6 +150,8 @@ def report(results: list[dict]) -> int:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=int, default=60, help="fuzzing time per target")
+    parser.add_argument("--runs", type=int, default=0, help="executions per target instead "
+                        "of --seconds (with --seed: the same inputs on every machine, as CI)")
     parser.add_argument("--targets", nargs="+", choices=list(TARGETS), default=list(TARGETS),
                         metavar="TARGET", help=f"subset of: {', '.join(TARGETS)}")
     parser.add_argument("--jobs", type=int, default=2, help="targets fuzzed at once")
@@ -153,7 +163,7 @@ def main(argv=None) -> int:
     run = OUT / f"run-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
     with ThreadPoolExecutor(max(1, args.jobs)) as pool:
         results = list(pool.map(lambda t: fuzz(t, run, args.seconds, args.timeout, args.rss_mb,
-                                                args.seed), args.targets))
+                                                args.seed, args.runs), args.targets))
     print(f"logs and findings: {run.relative_to(ROOT)}")
     return report(results)
 

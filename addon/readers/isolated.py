@@ -1,22 +1,25 @@
 """Readers whose libraries a damaged file can hang or crash, run in a child process.
 
 OpenVDB trusts the counts in a grid's tree (a damaged tile count hangs it, a damaged entry
-count allocates gigabytes) and libhdf5 loops for ever on some damaged string attributes;
-no Python-level bound can stop C code (docs/robustness.md). So ``readers.load`` reads a
-.vdb in a child Python process, which sends the volumes back pickled as plain data, and
-``load`` and ``info`` of an HDF5 file first read its header there (the voxels are then read
-slab by slab here, lazily). The child has a time limit (``VOLPLOT_READ_SECONDS``, default
-60 s plus 30 s per GiB of file) and, on POSIX, a memory limit (twice the voxel budget's
-bytes, at least 4 GiB); a child that runs past it, crashes or runs out of memory is a
-``ReaderError`` naming the file, and the process that asked is unharmed.
+count allocates gigabytes), libhdf5 loops for ever on some damaged string attributes, and
+VTK's XML readers crash on a piece extent outside the whole extent; no Python-level bound
+can stop C code (docs/robustness.md). So ``readers.load`` and ``readers.info`` read a .vdb
+or VTK file in a child Python process, which sends the volumes (pickled as plain data) and
+its warnings back, and those of an HDF5 file first read its header there (the voxels are
+then read slab by slab here, lazily). The child has a time limit
+(``VOLPLOT_READ_SECONDS``, default 60 s plus 30 s per GiB of file) and, on POSIX, a memory
+limit (twice the voxel budget's bytes, at least 4 GiB); a child that runs past it, crashes
+or runs out of memory is a ``ReaderError`` naming the file, and the process that asked is unharmed.
 """
 
 from __future__ import annotations
 
+import builtins
 import os
 import pickle
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 from .. import errors
@@ -26,10 +29,10 @@ from ..budget import BYTES_PER_VOXEL, max_voxels
 CHILD = "VOLPLOT_READER_CHILD"
 #: Reader module → the entry points that run wholly in the child (an HDF5 file's ``load``
 #: runs ``info`` there first, then reads its voxels lazily here).
-ISOLATED = {"vdb": ("load", "info"), "hdf5": ("info",)}
+ISOLATED = {"vdb": ("load", "info"), "hdf5": ("info",), "vtk": ("load", "info")}
 
 _CHILD_CODE = """
-import importlib, pathlib, pickle, sys
+import importlib, pathlib, pickle, sys, warnings
 job = pickle.load(sys.stdin.buffer)
 if job["memory"]:
     import resource
@@ -38,13 +41,16 @@ sys.path[:0] = job["sys_path"]
 sys.path.insert(0, job["root"])
 package = importlib.import_module(job["package"])
 reader = importlib.import_module(job["package"] + ".readers." + job["reader"])
-try:
-    result = getattr(reader, job["entry"])(pathlib.Path(job["file"]), **job["options"])
-    if job["entry"] == "load":
-        result = [{k: getattr(v, k) for k in job["fields"]} for v in result]
-    out = ("ok", result)
-except package.errors.VolplotError as exc:
-    out = ("error", (type(exc).__name__, str(exc)))
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    try:
+        result = getattr(reader, job["entry"])(pathlib.Path(job["file"]), **job["options"])
+        if job["entry"] == "load":
+            result = [{k: getattr(v, k) for k in job["fields"]} for v in result]
+        out = ("ok", result)
+    except package.errors.VolplotError as exc:
+        out = ("error", (type(exc).__name__, str(exc)))
+out += ([(w.category.__name__, str(w.message)) for w in caught],)
 sys.stdout.buffer.write(pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL))
 """
 
@@ -79,7 +85,11 @@ def run(reader: str, entry: str, path: Path, options: dict):
     if proc.returncode != 0 or not proc.stdout:
         raise errors.ReaderError(f"{path}: {_how(proc, reader)} (volplot read it in a separate "
                                  "process, so nothing else was harmed)")
-    status, value = pickle.loads(proc.stdout)
+    status, value, caught = pickle.loads(proc.stdout)
+    for category, message in caught:  # the child's warnings, as if raised here
+        kind = getattr(builtins, category, UserWarning)
+        warnings.warn(message, kind if isinstance(kind, type) and issubclass(kind, Warning)
+                      else UserWarning, stacklevel=4)
     if status == "error":
         name, message = value
         raise getattr(errors, name, errors.ReaderError)(message)

@@ -184,6 +184,10 @@ def _regular(mesh, path, resolution):
     if isinstance(mesh, pv.RectilinearGrid):
         coords = [np.asarray(c, float) for c in (mesh.x, mesh.y, mesh.z)]
         steps = [np.diff(c) if len(c) > 1 else np.ones(1) for c in coords]
+        if not all(np.all(s > 0) for s in steps):
+            raise ReaderError(f"{path}: the RectilinearGrid's coordinates do not increase "
+                              "along every axis; the file is damaged (each axis needs "
+                              "increasing, distinct coordinates)")
         if all(np.allclose(s, s[0], rtol=1e-6) for s in steps) and resolution is None:
             grid = pv.ImageData(dimensions=mesh.dimensions, origin=[c[0] for c in coords],
                                 spacing=[float(s[0]) for s in steps])

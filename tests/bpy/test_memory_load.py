@@ -2,6 +2,7 @@
 rendered and deleted in one process give back what volplot holds, and registering and
 unregistering the extension again and again leaves Blender as it was."""
 
+import ctypes
 import gc
 import importlib.util
 import os
@@ -23,6 +24,10 @@ MIB = 2**20
 
 
 def rss() -> float:
+    """Resident bytes, after glibc has given its free pages back (malloc_trim): without it
+    the baseline's slope swung between 2 and 4 MiB per file from run to run, with it both
+    slopes are straight lines (4.4 MiB per file, 4.5 per plot here)."""
+    ctypes.CDLL("libc.so.6").malloc_trim(0)
     return int(open("/proc/self/statm").read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 

@@ -219,3 +219,30 @@ def test_a_failed_plot_leaves_the_scene_as_it_was(empty_scene, monkeypatch):
     with pytest.raises(SceneError, match="camera refused"):
         volplot.plot("x*y*z", shape=(8, 8, 8), mode="lit")
     assert {k: len(getattr(bpy.data, k)) for k in kinds} == before
+
+
+def test_grids_named_as_blenders_own_attributes_still_render(empty_scene):
+    """A grid named "v" (a velocity), "N" or "uv" rendered black: Blender reads those names
+    as its own attributes. volplot writes them as NAME_grid, for the data grid and a
+    colour field alike; every reserved name renders as the reference caster does."""
+    from volplot.scene import RESERVED_GRID_NAMES
+
+    a = blob(12).array()
+    gray = TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity="linear",
+                                          unit_distance=0.5)
+    for name in sorted(RESERVED_GRID_NAMES):
+        p = volplot.plot(volplot.Volume.from_array(a, name=name), cmap=gray,
+                         resolution=(16, 16), name=f"plot {name}")
+        image = p.render("check").rgba[..., :3]
+        assert image.max() > 0.05, f"grid {name!r} renders black"
+        assert np.sqrt(np.mean((image - p.reference()[..., :3]) ** 2)) < 1e-3, name
+        assert [g.name for g in p.object.data.grids][0] == f"{name}_grid"
+        bpy.data.objects.remove(p.object)
+    volume = volplot.Volume.from_array(a).with_field("v", a[::-1].copy())
+    tf = TransferFunction.from_colormap("coolwarm", vmin=0, vmax=1, opacity="linear",
+                                        color_field="v", color_range=(0, 1), unit_distance=0.5)
+    p = volplot.plot(volume, cmap=tf, resolution=(16, 16))
+    back, _, _ = read_material(p.object.data.materials[0])
+    assert back.color_field == "v"
+    image = p.render("check").rgba[..., :3]
+    assert np.sqrt(np.mean((image - p.reference()[..., :3]) ** 2)) < 1e-3

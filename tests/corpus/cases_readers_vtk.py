@@ -173,3 +173,25 @@ def _(tmp):
     grid.point_data["v"] = A.ravel(order="F")
     grid.save(tmp / "v.vtr")
     return call("load", tmp / "v.vtr")
+
+
+def _rectilinear(tmp, x=(0.0, 1.0, 3.0, 4.0)):
+    """An ASCII .vtr of 4×3×2 points (x non-uniform unless given), array ``density``."""
+    grid = pv.RectilinearGrid(np.asarray(x), np.arange(3.0), np.arange(2.0))
+    grid.point_data["density"] = np.arange(24, dtype=np.float32)
+    grid.save(tmp / "v.vtr", binary=False)
+    return tmp / "v.vtr"
+
+
+for entry in ("load", "info"):
+    @case(f"vtk: a .vtr piece outside its whole extent, a coordinate missing ({entry})", "native",
+          raises=ReaderError, match=r"v\.vtr: its vtk library crashed on it \(signal 11\)")
+    def _(tmp, entry=entry):  # and its z coordinates missing: VTK 9.5 dies of SIGSEGV
+        path = _edited(_rectilinear(tmp), rb'Piece Extent="0 3', b'Piece Extent="8 3')
+        return call(entry, _edited(path, rb'(?s)<DataArray type="Float64"[^>]*RangeMax="1">'
+                                         rb'.*?</DataArray>', b""))
+
+    @case(f"vtk: .vtr coordinates that decrease ({entry})", "corrupt", raises=ReaderError,
+          match=r"v\.vtr: the RectilinearGrid's coordinates do not increase")
+    def _(tmp, entry=entry):
+        return call(entry, _rectilinear(tmp, x=(0.0, 1.0, 3.0, 4.0)[::-1]))

@@ -17,7 +17,7 @@ pytestmark = pytest.mark.unit
 EXCEPTIONS = {
     "ncar": 9.48, "nipy_spectral": 6.71, "hsv": 4.16, "yorick:rainbow": 2.94, "stern": 2.03,
     "jet": 1.9, "seasons": 1.72, "CET_C6": 1.67, "hsl": 1.61, "fusion": 1.57, "RdYeBuCy": 1.43,
-    "delta": 1.43, "pride": 1.39, "fire": 1.27, "CET_C1": 1.24, "emergency": 1.23, "CET_C4": 1.23,
+    "delta": 1.43, "fire": 1.27, "CET_C1": 1.24, "emergency": 1.23, "CET_C4": 1.23,
     "wildfire": 1.23, "viola": 1.21, "gnuplot2": 1.18, "CET_R4": 1.16, "balance": 1.15,
     "rainforest": 1.11, "redshift": 1.09, "kindlmann": 1.06, "CET_CBC2": 1.06, "icefire": 1.05,
     "CET_C7": 1.01, "CET_C11": 1.01, "GreenFireBlue": 1.01,

@@ -241,7 +241,7 @@ def test_two_field_colour_spans_its_own_range():
     assert alpha[0] == 1.0  # opacity clamps: 300 is above the density range
     back = TransferFunction.from_json(tf.to_json())
     assert back == tf and back.color_range == (100.0, 500.0)
-    assert len(tf.tabulated().color_positions) == 256
+    assert len(tf.tabulated().color_positions) == 257
     assert tf.tabulated().color_positions[-1] == 500.0
     with pytest.raises(TransferFunctionError, match="color_range"):
         TransferFunction.from_colormap("gray", vmin=0, vmax=1, color_range=(0, 1))

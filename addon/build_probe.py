@@ -1,0 +1,67 @@
+"""Whether this Blender build renders grid volumes: a tiny probe render, once per process.
+
+Some builds cannot: Debian's Blender 5.2.2 renders every OpenVDB grid black (its Cycles
+has no NanoVDB; mesh volumes still render), and a plot there came back as a black image
+with a check RMSE of 0.17 and no complaint. Before the first render of a volplot volume,
+``require_grid_volumes`` renders a 6³ opaque white grid at 4 × 4 pixels in a scratch scene
+(removed afterwards, the window's scene restored) and raises a RenderError naming the
+build when the grid does not show.
+"""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+
+from .errors import RenderError
+
+#: The probe's brightest pixel must reach this (an opaque white grid gives about 1).
+SHOWS = 0.5
+
+_verdict: bool | None = None
+_probing = False
+
+
+def require_grid_volumes() -> None:
+    """Raise if this Blender renders grid volumes black (probed once per process)."""
+    global _verdict, _probing
+    if _verdict is None and not _probing:
+        _probing = True
+        try:
+            _verdict = _probe() >= SHOWS
+        finally:
+            _probing = False
+    if _verdict is False:
+        raise RenderError(
+            f"this Blender ({describe_build()}) renders OpenVDB grid volumes black: its "
+            "Cycles was built without NanoVDB support (Debian's packages are built that "
+            "way), so volplot's plots cannot show. Use a Blender from blender.org or the "
+            "bpy wheel (pip install bpy)")
+
+
+def describe_build() -> str:
+    """Version, build platform and commit of the running Blender."""
+    app = bpy.app
+    commit = app.build_hash.decode(errors="replace") if isinstance(app.build_hash, bytes) \
+        else str(app.build_hash)
+    return f"{app.version_string}, {_text(app.build_platform)} build {commit}"
+
+
+def _text(value) -> str:
+    return value.decode(errors="replace") if isinstance(value, bytes) else str(value)
+
+
+def _probe() -> float:
+    """The brightest pixel of the probe render."""
+    from .cycles import render
+    from .plotting import plot, scratch
+    from .transfer import TransferFunction
+
+    tf = TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity="linear",
+                                        unit_distance=0.05)
+    tf = tf.replace(colors=np.ones_like(tf.colors))
+    with scratch():
+        p = plot(np.ones((6, 6, 6), np.float32), cmap=tf, view="+z", projection="ORTHO",
+                 resolution=(4, 4), empty=True, cull=False, name="volplot build probe")
+        image = render("preview", scene=p.scene, resolution=(4, 4), samples=1).rgba
+    return float(image[..., :3].max())
