@@ -39,8 +39,10 @@ def pytest_collection_modifyitems(config, items):
 
 @pytest.fixture(scope="session", autouse=True)
 def _private_cache(tmp_path_factory):
-    """Grids written by tests go to a temporary cache, never the user's."""
-    os.environ["VOLPLOT_CACHE"] = str(tmp_path_factory.mktemp("volplot-cache"))
+    """Grids written by tests go to a temporary cache, never the user's (or to
+    ``$VOLPLOT_TEST_GRIDS``, the folder tools/bpy_wheel.sh shares between two wheels)."""
+    os.environ["VOLPLOT_CACHE"] = (os.environ.get("VOLPLOT_TEST_GRIDS")
+                                   or str(tmp_path_factory.mktemp("volplot-cache")))
 
 
 @pytest.fixture
