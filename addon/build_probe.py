@@ -40,15 +40,15 @@ def require_grid_volumes() -> None:
 
 
 def describe_build() -> str:
-    """Version, build platform and commit of the running Blender."""
+    """Version, binary and (where the build records them) platform and commit of the
+    running Blender: "5.2.2 LTS at /usr/bin/blender" for Debian's package."""
     app = bpy.app
-    commit = app.build_hash.decode(errors="replace") if isinstance(app.build_hash, bytes) \
-        else str(app.build_hash)
-    return f"{app.version_string}, {_text(app.build_platform)} build {commit}"
-
-
-def _text(value) -> str:
-    return value.decode(errors="replace") if isinstance(value, bytes) else str(value)
+    parts = [f"{app.version_string} at {app.binary_path or 'the bpy module'}"]
+    for label, value in (("built for", app.build_platform), ("commit", app.build_hash)):
+        text = value.decode(errors="replace") if isinstance(value, bytes) else str(value)
+        if text and text.lower() != "unknown":
+            parts.append(f"{label} {text}")
+    return ", ".join(parts)
 
 
 def _probe() -> float:
