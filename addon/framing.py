@@ -72,7 +72,7 @@ def visible_bounds(volume: Volume, tf: TransferFunction | None = None, clip_plan
     threshold = -np.expm1(np.log1p(-VISIBLE) * ud / diagonal)  # α per unit distance
     ys, zs = (origin[a] + np.arange(shape[a]) * spacing[a] for a in (1, 2))
     for i0, slab in volume.slabs():
-        seen = np.asarray(tf.evaluate(slab)[1]) >= threshold
+        seen = tf.shows(slab, threshold)
         if clip_planes or clip_box is not None:
             xs = origin[0] + (i0 + np.arange(len(slab))) * spacing[0]
             seen &= _kept(np.meshgrid(xs, ys, zs, indexing="ij"), clip_planes, clip_box)

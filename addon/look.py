@@ -57,7 +57,7 @@ def visible_thickness(volume, tf) -> float:
     along_x = np.zeros(shape[1:], np.int64)
     along_y, along_z = [], []
     for _, slab in volume.slabs():
-        seen = np.asarray(tf.evaluate(slab)[1]) >= VISIBLE / max(shape)
+        seen = tf.shows(slab, VISIBLE / max(shape))
         along_x += seen.sum(axis=0)
         along_y.append(seen.sum(axis=1))
         along_z.append(seen.sum(axis=2))

@@ -292,6 +292,47 @@ class TransferFunction:
         dtype = np.float32 if s.dtype == np.float32 else np.float64
         return rgb.astype(dtype), alpha.astype(dtype)
 
+    def shows(self, s, threshold: float) -> np.ndarray:
+        """Whether α(s) ≥ ``threshold`` (> 0), elementwise: ``evaluate(s)[1] >= threshold``
+        without evaluating the curve per value. The values where it holds are a few
+        intervals, found once from the opacity stops; the test is then comparisons in the
+        data's own dtype (the framing and the default look run it over every voxel).
+
+        >>> tf = TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity="linear")
+        >>> tf.shows(np.array([0.1, 0.25, 0.9], np.float32), 0.25).tolist()
+        [False, True, True]
+        """
+        s = np.asarray(s)
+        if self.interpolation == "constant" or not threshold > 0:
+            return np.asarray(self.evaluate(s)[1]) >= threshold
+        shown = np.zeros(s.shape, bool)
+        for lo, hi in self._shown_intervals(float(threshold)):
+            shown |= (s >= lo) & (s <= hi)
+        return shown
+
+    def _shown_intervals(self, c: float) -> list:
+        """Closed data intervals (ends may be ±inf) where the linear opacity curve ≥ c."""
+        t, a = np.asarray(self._opacity_t, float), np.asarray(self.opacity_values, float)
+        parts = [(-np.inf, t[0])] if a[0] >= c else []
+        for t0, t1, a0, a1 in zip(t[:-1], t[1:], a[:-1], a[1:]):
+            if a0 >= c and a1 >= c:
+                parts.append((t0, t1))
+            elif a0 >= c or a1 >= c:
+                cross = t0 + (c - a0) / (a1 - a0) * (t1 - t0)
+                parts.append((t0, cross) if a0 >= c else (cross, t1))
+        if a[-1] >= c:
+            parts.append((t[-1], np.inf))
+        if self.outside == "transparent":
+            parts = [(max(lo, 0.0), min(hi, 1.0)) for lo, hi in parts if hi >= 0 and lo <= 1]
+        merged = []
+        for lo, hi in parts:
+            if merged and lo <= merged[-1][1]:
+                merged[-1] = (merged[-1][0], max(merged[-1][1], hi))
+            else:
+                merged.append((lo, hi))
+        return [(-np.inf if lo == -np.inf else float(self.denormalize(lo)),
+                 np.inf if hi == np.inf else float(self.denormalize(hi))) for lo, hi in merged]
+
     def extinction(self, s, unit_distance=None):
         """σ(s) = −ln(1 − α(s)) / unit_distance, α clipped at 1 − 1e-6 so σ stays finite.
 

@@ -113,3 +113,15 @@ def test_interval_json_and_cover():
         assert interval_from_json(interval_to_json(iv)) == iv
     assert covers((-np.inf, 1.0), (-np.inf, 0.5)) and not covers((0.0, 1.0), (-np.inf, 0.5))
     assert not covers(None, (0.0, 1.0)) and covers(None, None)
+
+
+def test_interval_under_a_ramp_window_is_hidden_in_cycles_table():
+    """With the onset moved onto a table sample (RampSpec.window) the hidden interval is
+    judged on the table Cycles bakes over that window, and stays hidden there."""
+    tf = threshold(180 / 255)
+    window = tf.to_ramps().window
+    assert window != (0.0, 1.0)
+    lo, hi = hidden_interval(tf, 0.0, window)
+    cycles = tf.tabulated(window=window)
+    assert lo == -np.inf and 0.69 < hi < 180 / 255
+    assert np.all(cycles.evaluate(np.linspace(-1, hi, 4001))[1] == 0)

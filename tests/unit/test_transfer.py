@@ -248,3 +248,70 @@ def test_two_field_colour_spans_its_own_range():
     with pytest.raises(TransferFunctionError, match="low < high"):
         TransferFunction.from_colormap("gray", vmin=0, vmax=1, color_field="t",
                                        color_range=(5, 5))
+
+
+SHOWN_TFS = [
+    TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity="linear"),
+    TransferFunction.from_colormap("viridis", vmin=-1, vmax=2, opacity=("power", {"exponent": 3})),
+    TransferFunction.from_colormap("magma", vmin=0.01, vmax=10, scale="log", opacity="sigmoid"),
+    TransferFunction.from_colormap("coolwarm", vmin=-10, vmax=10, scale="symlog",
+                                   opacity=[(-10, 0.5), (0, 0), (10, 1)]),
+    TransferFunction.from_colormap("gray", vmin=0.2, vmax=0.8, outside="transparent",
+                                   opacity="linear"),
+    TransferFunction.from_colormap("gray", vmin=0, vmax=1,
+                                   opacity=[(0, 0), (0.2, 0), (0.3, 0.5), (0.6, 0), (1, 0)]),
+]
+
+
+@pytest.mark.parametrize("tf", SHOWN_TFS, ids=lambda tf: f"{tf.scale}-{tf.outside}")
+def test_shows_is_evaluate_against_a_threshold(tf):
+    """tf.shows (interval tests, what framing and the default look run over every voxel)
+    gives what evaluating the curve does, on values in and far outside the range."""
+    rng = np.random.default_rng(0)
+    v = np.concatenate([rng.uniform(-20, 20, 20000), rng.uniform(-1, 2, 20000),
+                        [-np.inf, np.inf, 0.0, tf.vmin, tf.vmax]]).astype(np.float32)
+    for c in (1e-4, 0.01, 0.3, 0.99):
+        assert np.array_equal(tf.shows(v, c), tf.evaluate(v)[1] >= c), c
+
+
+def test_threshold_onset_lands_on_a_table_sample():
+    """The paper's threshold (0 below 180/255, rising after) is kept as a stop, and the
+    ramp window puts it on one of the 257 samples Cycles bakes: the tabulated TF is then
+    exactly 0 below the threshold and rises right after it."""
+    tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1,
+                                        opacity=("threshold", {"at": 180 / 255, "ramp": True}))
+    spec = tf.to_ramps()
+    u0, u1 = spec.window
+    assert 0 < u0 < 1 / 255 and u1 == 1.0
+    kink = (u0 + 180 / 255 * (u1 - u0)) * 256
+    assert kink == pytest.approx(round(kink), abs=1e-9)
+    assert 180 / 255 in spec.opacity_positions.tolist()
+    cycles = tf.tabulated(window=spec.window)
+    below = np.linspace(0, 180 / 255 - 1e-9, 1000)
+    assert np.all(cycles.evaluate(below)[1] == 0)
+    assert cycles.evaluate(np.float64(180 / 255 + 2e-3))[1] > 0
+    plain = tf.tabulated()  # without the window the table spreads the onset below it
+    assert plain.evaluate(np.float64(180 / 255 - 1e-3))[1] > 0
+
+
+def test_dense_opacity_is_fitted_as_voxel_opacity():
+    """The default look's t³ (129 stops) in 32 stops: fitted in α its top ended 2e-4 low,
+    which is σ 40 % low where the voxel is dense; fitted as one voxel's opacity it ends
+    exactly and no voxel's opacity is off by more than 1e-4."""
+    from volplot.ramp_fit import interpolate
+    from volplot.transfer import ALPHA_MAX
+
+    tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1,
+                                        opacity=("power", {"exponent": 3.0}))
+    k = 0.04  # voxel size / unit distance
+    spec = tf.to_ramps(voxel_depth=k)
+    t = np.linspace(0, 1, 20001)
+
+    def voxel(a):
+        return -np.expm1(k * np.log1p(-np.clip(a, 0, ALPHA_MAX)))
+
+    fitted = interpolate(spec.opacity_positions, spec.opacity_values, t)
+    assert len(spec.opacity_positions) <= 32 and spec.opacity_values[-1] == 1.0
+    assert np.abs(voxel(fitted) - voxel(tf.evaluate(t)[1])).max() < 1e-4
+    with pytest.raises(TransferFunctionError, match="voxel_depth"):
+        tf.to_ramps(voxel_depth=0)
