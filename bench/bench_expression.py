@@ -1,12 +1,14 @@
-"""Benchmark: sampling the paper's function on n³ grids, three ways.
+"""Benchmark: sampling the paper's function on n³ grids, five ways.
 
 (a) naive: a float32 ``np.meshgrid(..., indexing="ij")`` and the expression with ``**``;
-(b) ``evaluate_on_grid(compile_expression(text))``: the whitelist compiler, in slabs, threaded;
-(c) ``evaluate_on_grid`` with the same expression written as a Python lambda.
+(b) numpy on broadcast axes (``x[:, None, None]``, ...: a sparse grid, no meshgrid);
+(c) numexpr 2.10 on the same broadcast axes (its own threads, as many as cores);
+(d) ``evaluate_on_grid(compile_expression(text))``: the whitelist compiler, in slabs, threaded;
+(e) ``evaluate_on_grid`` with the same expression written as a Python lambda.
 
-Prints seconds (best of ``--repeat``; the naive way runs once), speed-ups over naive, the peak
-memory beyond the result (tracemalloc, in a separate run for (b) and (c)) and the largest
-difference from naive. ``--slabs`` also times (b) at several slab sizes.
+Prints seconds (best of ``--repeat``; the naive way runs once), each way's time over (d)'s,
+the peak memory beyond the result (tracemalloc, in a separate run) and the largest
+difference from naive. ``--slabs`` also times (d) at several slab sizes.
 
     python bench/bench_expression.py --sizes 128 256 512
 """
@@ -18,6 +20,7 @@ import os
 import time
 import tracemalloc
 
+import numexpr
 import numpy as np
 
 from volplot.expression import compile_expression
@@ -28,9 +31,24 @@ BOUNDS = ((-1.5, 1.5),) * 3
 MIB = 1 << 20
 
 
+def _broadcast_axes(n: int):
+    ax = [a.astype(np.float32) for a in grid_axes(BOUNDS, (n, n, n))]
+    return ax[0][:, None, None], ax[1][None, :, None], ax[2][None, None, :]
+
+
 def naive(n: int) -> np.ndarray:
     x, y, z = np.meshgrid(*grid_axes(BOUNDS, (n, n, n)), indexing="ij")
     return x**2 + y**2 + z**2 - x**4 - y**4 - z**4
+
+
+def broadcast(n: int) -> np.ndarray:
+    x, y, z = _broadcast_axes(n)
+    return x**2 + y**2 + z**2 - x**4 - y**4 - z**4
+
+
+def with_numexpr(n: int) -> np.ndarray:
+    x, y, z = _broadcast_axes(n)
+    return numexpr.evaluate(TEXT, local_dict={"x": x, "y": y, "z": z})
 
 
 def compiled(n: int, slab_bytes: int = DEFAULT_SLAB_BYTES) -> np.ndarray:
@@ -64,8 +82,11 @@ def traced(run, n: int) -> tuple[np.ndarray, float, float]:
     return result, seconds, (peak - result.nbytes) / MIB
 
 
-HEADER = ("grid", "naive s", "compiled s", "speed-up", "lambda s", "speed-up",
-          "naive MiB", "compiled MiB", "lambda MiB", "|diff| compiled", "|diff| lambda")
+WAYS = {"broadcast": broadcast, "numexpr": with_numexpr, "compiled": compiled,
+        "lambda": with_lambda}
+HEADER = ("grid", "naive s", *(f"{w} s" for w in WAYS), "naive/compiled",
+          *(f"{w}/compiled" for w in ("broadcast", "numexpr", "lambda")),
+          *(f"{w} MiB" for w in ("naive", *WAYS)), "max |diff|")
 
 
 def row(cells) -> str:
@@ -74,15 +95,18 @@ def row(cells) -> str:
 
 def bench_size(n: int, repeat: int) -> str:
     reference, t_naive, m_naive = traced(naive, n)
-    times, memory, errors = [], [f"{m_naive:.0f}"], []
-    for run in (compiled, with_lambda):
+    seconds, memory, error = {}, [f"{m_naive:.0f}"], 0.0
+    for name, run in WAYS.items():
         result, _, extra = traced(run, n)
-        seconds = best_time(run, n, repeat)
-        times += [f"{seconds:.3f}", f"{t_naive / seconds:.1f}x"]
-        memory.append(f"{extra:.1f}")
-        errors.append(f"{np.max(np.abs(result - reference)):.1e}")
+        seconds[name] = best_time(run, n, repeat)
+        memory.append(f"{extra:.0f}")
+        error = max(error, float(np.max(np.abs(result - reference))))
         del result
-    return row([f"{n}^3", f"{t_naive:.3f}", *times, *memory, *errors])
+    c = seconds["compiled"]
+    return row([f"{n}^3", f"{t_naive:.3f}", *(f"{t:.3f}" for t in seconds.values()),
+                f"{t_naive / c:.0f}x", *(f"{seconds[w] / c:.1f}x" for w in
+                                         ("broadcast", "numexpr", "lambda")),
+                *memory, f"{error:.1e}"])
 
 
 def bench_slabs(n: int, repeat: int) -> None:
@@ -96,12 +120,13 @@ def bench_slabs(n: int, repeat: int) -> None:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[128, 256, 512])
-    parser.add_argument("--repeat", type=int, default=3, help="runs of (b) and (c), best kept")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of (b)–(e), best kept")
     parser.add_argument("--slabs", action="store_true", help="also sweep slab sizes")
     args = parser.parse_args(argv)
     print(f"f = {TEXT} on {BOUNDS[0]}^3, float32, {os.cpu_count()} cores, numpy {np.__version__}")
-    print("seconds (best of --repeat; naive once), speed-up over naive, peak MiB beyond the "
-          "result, max |difference| from naive")
+    print(f"numexpr {numexpr.__version__} with {numexpr.nthreads} threads; seconds (best of "
+          "--repeat; naive once), times over compiled, peak MiB beyond the result, max "
+          "|difference| from naive")
     print(row(HEADER))
     for n in args.sizes:
         print(bench_size(n, args.repeat), flush=True)
