@@ -30,9 +30,12 @@ TF_SAMPLES = 256
 
 
 class VTKPeer:
-    """A PyVista off-screen plotter set up like a volplot scene."""
+    """A PyVista off-screen plotter set up like a volplot scene; ``threads`` caps the
+    fixed-point mapper's threads (VTK takes every core otherwise), so that a benchmark
+    gives VTK and the caster the same number."""
 
-    def __init__(self, volume, tf, camera, step: float, mapper: str = "fixed_point"):
+    def __init__(self, volume, tf, camera, step: float, mapper: str = "fixed_point",
+                 threads: int | None = None):
         try:
             import pyvista as pv
             import vtk
@@ -59,6 +62,8 @@ class VTKPeer:
         prop.SetScalarOpacityUnitDistance(float(ud))
         prop.SetInterpolationTypeToLinear()
         prop.ShadeOff()
+        if threads is not None and hasattr(actor.mapper, "SetNumberOfThreads"):
+            actor.mapper.SetNumberOfThreads(int(threads))
         actor.mapper.SetAutoAdjustSampleDistances(False)
         actor.mapper.SetSampleDistance(float(step))
         vc = pl.camera
