@@ -52,16 +52,26 @@ def describe_build() -> str:
 
 
 def _probe() -> float:
-    """The brightest pixel of the probe render."""
+    """The brightest pixel of the probe render (its grid is written to a temporary folder,
+    removed afterwards: the probe leaves nothing in volplot's cache either)."""
+    import tempfile
+
+    from .camera import Camera
     from .cycles import render
-    from .plotting import plot, scratch
+    from .plotting import scratch
+    from .scene import add_to_scene, new_scene, set_camera
     from .transfer import TransferFunction
+    from .volume import Volume
 
     tf = TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity="linear",
                                         unit_distance=0.05)
     tf = tf.replace(colors=np.ones_like(tf.colors))
-    with scratch():
-        p = plot(np.ones((6, 6, 6), np.float32), cmap=tf, view="+z", projection="ORTHO",
-                 resolution=(4, 4), empty=True, cull=False, name="volplot build probe")
-        image = render("preview", scene=p.scene, resolution=(4, 4), samples=1).rgba
+    volume = Volume.from_array(np.ones((6, 6, 6), np.float32))
+    with tempfile.TemporaryDirectory(prefix="volplot-probe-") as folder, scratch():
+        scene = new_scene("volplot build probe", resolution=(4, 4))
+        add_to_scene(volume, tf, name="volplot build probe", scene=scene, folder=folder,
+                     cull=False)
+        set_camera(Camera.frame(volume.bounds, view="+z", projection="ORTHO",
+                                resolution=(4, 4)), scene)
+        image = render("preview", scene=scene, resolution=(4, 4), samples=1).rgba
     return float(image[..., :3].max())

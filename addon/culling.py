@@ -83,30 +83,80 @@ def hidden_interval(tf, background: float, window=(0.0, 1.0)) -> tuple[float, fl
 
 def cull(volume: Volume, interval) -> Volume:
     """The volume with every voxel whose 3×3×3 neighbourhood lies in ``interval`` set to the
-    background (extra fields to theirs, 0); the volume itself when nothing would change."""
+    background (extra fields to theirs, 0); the volume itself when nothing would change.
+    The culled values are computed slab by slab whenever they are read (``CulledArray``):
+    a culled copy of a large grid is never held whole beside the original (extra fields,
+    read as arrays by the caster, are culled whole)."""
     if interval is None or volume.is_labels or np.prod(volume.shape) > MAX_VOXELS:
         return volume
-    lo, hi = interval
-    data = volume.array()
-    inside = np.pad((data >= lo) & (data <= hi), 1, constant_values=True)
-    for axis in range(3):  # separable 3×3×3 erosion; outside the array is background
-        n = inside.shape[axis]
-        take = [slice(None)] * 3
-        parts = []
-        for start in range(3):
-            take[axis] = slice(start, n - 2 + start)
-            parts.append(inside[tuple(take)])
-        inside = parts[0] & parts[1] & parts[2]
-    if not inside.any():
+    data = CulledArray(volume.data, volume.shape, interval, volume.background)
+    culled = data.count()
+    if not culled:
         return volume
-    fields = {k: np.where(inside, np.zeros((), np.asarray(v).dtype), v)
+    hidden = data.hidden() if volume.fields else None
+    fields = {k: np.where(hidden, np.zeros((), np.asarray(v).dtype), v)
               for k, v in volume.fields.items()}
+    lo, hi = interval
     provenance = dict(volume.provenance, culled={
-        "hidden_interval": [_json_float(lo), _json_float(hi)],
-        "voxels": int(inside.sum())})
-    return Volume(np.where(inside, data.dtype.type(volume.background), data), volume.spacing,
-                  volume.origin, volume.name, volume.units, volume.value_range, provenance,
-                  fields, background=volume.background)
+        "hidden_interval": [_json_float(lo), _json_float(hi)], "voxels": culled})
+    return Volume(data, volume.spacing, volume.origin, volume.name, volume.units,
+                  volume.value_range, provenance, fields, background=volume.background)
+
+
+class CulledArray:
+    """``data`` with every voxel whose 3×3×3 neighbourhood lies in ``interval`` set to
+    ``fill``, read as x-slabs (``a[i0:i1]``, or ``a[...]`` for all of it); outside the
+    array counts as hidden."""
+
+    ndim = 3
+
+    def __init__(self, data, shape, interval, fill):
+        self.data, self.shape, self.interval = data, tuple(shape), interval
+        self.dtype = np.dtype(np.float32)
+        self.fill = np.float32(fill)
+
+    def __getitem__(self, key):
+        if key is Ellipsis:
+            return self._block(0, self.shape[0])
+        if isinstance(key, slice) and key.step in (None, 1):
+            i0, i1, _ = key.indices(self.shape[0])
+            return self._block(i0, max(i0, i1))
+        return self._block(0, self.shape[0])[key]
+
+    def count(self) -> int:
+        """How many voxels culling sets to the fill value."""
+        return sum(int(self._hidden(i0, i1).sum()) for i0, i1 in self._steps())
+
+    def hidden(self) -> np.ndarray:
+        """The whole mask of culled voxels."""
+        return np.concatenate([self._hidden(i0, i1) for i0, i1 in self._steps()])
+
+    def _steps(self):
+        step = max(1, (16 * 2**20) // max(1, self.shape[1] * self.shape[2] * 4))
+        return ((i0, min(i0 + step, self.shape[0])) for i0 in range(0, self.shape[0], step))
+
+    def _hidden(self, i0: int, i1: int) -> np.ndarray:
+        """Which voxels of x in [i0, i1) have their whole neighbourhood in the interval."""
+        lo, hi = self.interval
+        a0, a1 = max(i0 - 1, 0), min(i1 + 1, self.shape[0])
+        block = np.asarray(self.data[a0:a1])
+        inside = np.pad((block >= lo) & (block <= hi),
+                        ((a0 - (i0 - 1), (i1 + 1) - a1), (1, 1), (1, 1)), constant_values=True)
+        for axis in range(3):  # separable 3×3×3 erosion
+            n = inside.shape[axis]
+            take = [slice(None)] * 3
+            parts = []
+            for start in range(3):
+                take[axis] = slice(start, n - 2 + start)
+                parts.append(inside[tuple(take)])
+            inside = parts[0] & parts[1] & parts[2]
+        return inside
+
+    def _block(self, i0: int, i1: int) -> np.ndarray:
+        if i1 <= i0:
+            return np.empty((0, *self.shape[1:]), np.float32)
+        values = np.asarray(self.data[i0:i1], np.float32)
+        return np.where(self._hidden(i0, i1), self.fill, values)
 
 
 def _json_float(v: float):

@@ -57,10 +57,11 @@ def content_hash(volume: Volume) -> str:
     return h.hexdigest()
 
 
-def grid_file(volume: Volume, folder: Path | None = None) -> Path:
-    """Write (or reuse) the .vdb for a volume, named by its content hash."""
+def grid_file(volume: Volume, folder: Path | None = None, key: str | None = None) -> Path:
+    """Write (or reuse) the .vdb for a volume, named by its content hash (or ``key``, a
+    name that already identifies the content)."""
     volume = _as_blender_reads(volume)
-    path = Path(folder or cache_dir()) / f"{volume.name}-{content_hash(volume)}.vdb"
+    path = Path(folder or cache_dir()) / f"{volume.name}-{key or content_hash(volume)}.vdb"
     if not path.exists():
         write_vdb(path, volume, shell=True)
     return path
@@ -398,7 +399,7 @@ def add_to_scene(volume: Volume, tf, name: str | None = None, scene=None, unit_d
     if not len(data.materials):
         data.materials.append(mat)
     hidden = _hidden(mat, volume.background) if cull and not classes else None
-    render_path = _culled_file(volume, hidden, folder) if hidden else None
+    render_path = _culled_file(volume, hidden, path) if hidden else None
     data.filepath = str(render_path or path)
     data.grids.load()
     grids = {g.name for g in data.grids}
@@ -494,10 +495,18 @@ def _hidden(material, background: float):
     return culling.hidden_interval(tf, background, ramp_window(material))
 
 
-def _culled_file(volume: Volume, hidden, folder) -> Path | None:
-    """The grid file of the culled volume, or None when culling removes nothing."""
+def _culled_file(volume: Volume, hidden, source: Path) -> Path | None:
+    """The grid file of the culled volume, or None when culling removes nothing. It is
+    named by the full grid's file (its content hash) and the interval, so a plot of the
+    same data with the same hidden values reuses it without culling again."""
+    interval = json.dumps(culling.interval_to_json(hidden)).encode()
+    digest = hashlib.blake2b(interval, digest_size=8).hexdigest()
+    key = f"{source.stem.rsplit('-', 1)[-1]}-culled-{digest}"
+    done = source.parent / f"{volume.name}-{key}.vdb"
+    if done.exists():
+        return done
     culled = culling.cull(volume, hidden)
-    return None if culled is volume else grid_file(culled, folder)
+    return None if culled is volume else grid_file(culled, source.parent, key=key)
 
 
 def refresh_culling(obj, recull: bool = True) -> bool:
@@ -518,7 +527,7 @@ def refresh_culling(obj, recull: bool = True) -> bool:
         from .vdb import read_vdb
 
         source = grid_path(obj)
-        path = _culled_file(read_vdb(source, meta["grid"]), hidden, source.parent)
+        path = _culled_file(read_vdb(source, meta["grid"]), hidden, source)
     obj.data.filepath = str(path or meta["file"])
     meta["culled"] = culling.interval_to_json(hidden if path else None)
     obj[PROP_KEY] = json.dumps(meta)

@@ -186,7 +186,7 @@ def _rectilinear(tmp, x=(0.0, 1.0, 3.0, 4.0)):
 for entry in ("load", "info"):
     @case(f"vtk: a .vtr piece outside its whole extent, a coordinate missing ({entry})", "native",
           raises=ReaderError, match=r"v\.vtr: its vtk library crashed on it \(signal 11\)")
-    def _(tmp, entry=entry):  # and its z coordinates missing: VTK 9.5 dies of SIGSEGV
+    def _(tmp, entry=entry):  # and its z coordinates missing: VTK 9.7.2 dies of SIGSEGV
         path = _edited(_rectilinear(tmp), rb'Piece Extent="0 3', b'Piece Extent="8 3')
         return call(entry, _edited(path, rb'(?s)<DataArray type="Float64"[^>]*RangeMax="1">'
                                          rb'.*?</DataArray>', b""))
