@@ -51,26 +51,34 @@ def describe_build() -> str:
     return ", ".join(parts)
 
 
+def probe_volume():
+    """The probe's grid: 6³ ones."""
+    from .volume import Volume
+
+    return Volume.from_array(np.ones((6, 6, 6), np.float32))
+
+
 def _probe() -> float:
-    """The brightest pixel of the probe render (its grid is written to a temporary folder,
-    removed afterwards: the probe leaves nothing in volplot's cache either)."""
+    """The brightest pixel of the probe render. Its grid is written to a temporary folder,
+    removed afterwards (the probe leaves nothing in volplot's cache), unless the cache holds
+    it already (tools/bpy_wheel.sh puts it there for a wheel that cannot write grids)."""
     import tempfile
 
     from .camera import Camera
     from .cycles import render
     from .plotting import scratch
-    from .scene import add_to_scene, new_scene, set_camera
+    from .scene import add_to_scene, cache_dir, content_hash, new_scene, set_camera
     from .transfer import TransferFunction
-    from .volume import Volume
 
     tf = TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity="linear",
                                         unit_distance=0.05)
     tf = tf.replace(colors=np.ones_like(tf.colors))
-    volume = Volume.from_array(np.ones((6, 6, 6), np.float32))
+    volume = probe_volume()
+    cached = (cache_dir() / f"{volume.name}-{content_hash(volume)}.vdb").exists()
     with tempfile.TemporaryDirectory(prefix="volplot-probe-") as folder, scratch():
         scene = new_scene("volplot build probe", resolution=(4, 4))
-        add_to_scene(volume, tf, name="volplot build probe", scene=scene, folder=folder,
-                     cull=False)
+        add_to_scene(volume, tf, name="volplot build probe", scene=scene,
+                     folder=cache_dir() if cached else folder, cull=False)
         set_camera(Camera.frame(volume.bounds, view="+z", projection="ORTHO",
                                 resolution=(4, 4)), scene)
         image = render("preview", scene=scene, resolution=(4, 4), samples=1).rgba

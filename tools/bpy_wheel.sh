@@ -25,5 +25,8 @@ trap 'rm -rf "$grids"' EXIT
 # the border trap writes a grid itself
 tests=(tests/bpy/test_fidelity_user_tf.py tests/bpy/test_fidelity.py -k "not phantom and not border_trap")
 VOLPLOT_TEST_GRIDS=$grids .venv/bin/python -m pytest -q -p no:cacheprovider "${tests[@]}" >/dev/null
+VOLPLOT_CACHE=$grids .venv/bin/python -c \
+  'from volplot.build_probe import probe_volume; from volplot.scene import grid_file
+grid_file(probe_volume())'  # the build probe's grid, which the probe does not cache
 "$venv/bin/python" -c 'import bpy; print("Blender", bpy.app.version_string)'
 VOLPLOT_TEST_GRIDS=$grids exec "$venv/bin/python" -m pytest -q -p no:cacheprovider "${tests[@]}" "$@"
