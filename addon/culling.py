@@ -31,7 +31,8 @@ from .volume import Volume
 # the lookup's rounding.
 #: Points per table cell at which the zero set is also checked (narrow stops between samples).
 _FINE = 16
-#: Volumes above this many voxels are not culled (culling holds a full in-memory copy).
+#: Volumes with extra fields above this many voxels are not culled (their fields are culled
+#: whole, with a whole mask); the primary grid alone is culled slab by slab at any size.
 MAX_VOXELS = 512**3
 
 
@@ -87,7 +88,8 @@ def cull(volume: Volume, interval) -> Volume:
     The culled values are computed slab by slab whenever they are read (``CulledArray``):
     a culled copy of a large grid is never held whole beside the original (extra fields,
     read as arrays by the caster, are culled whole)."""
-    if interval is None or volume.is_labels or np.prod(volume.shape) > MAX_VOXELS:
+    if interval is None or volume.is_labels or (volume.fields
+                                                 and np.prod(volume.shape) > MAX_VOXELS):
         return volume
     data = CulledArray(volume.data, volume.shape, interval, volume.background)
     culled = data.count()
