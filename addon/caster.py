@@ -45,6 +45,7 @@ value of the segment's opacity and premultiplied colour integrated with fine sub
 
 from __future__ import annotations
 
+import copy
 import functools
 import os
 import weakref
@@ -314,6 +315,18 @@ class Raycaster:
         """Stop this caster's worker processes (also done when it is garbage-collected)."""
         if self._finalizer is not None:
             self._finalizer()
+
+    def with_step(self, step: float) -> Raycaster:
+        """This caster marching ``step`` (world units) instead, sharing its tables (no
+        set-up cost); it gets workers of its own at its first render."""
+        if self.preintegrated:
+            raise VolplotError("with_step needs a caster without pre-integration (its table "
+                               "depends on the step); make a new Raycaster")
+        if not float(step) > 0:
+            raise VolplotError(f"step must be positive, got {step!r}")
+        other = copy.copy(self)
+        other.step, other._pool, other._finalizer = float(step), None, None
+        return other
 
     def __enter__(self):
         return self

@@ -60,7 +60,7 @@ def check(args) -> int:
     import bpy
 
     from .metrics import save_comparison
-    from .plotting import CHECK_STEP, Plot, plot
+    from .plotting import Plot, plot
 
     if args.source.endswith(".blend"):
         _open_blend(args.source)
@@ -73,12 +73,12 @@ def check(args) -> int:
         plots = [plot(args.source, bounds=bounds, shape=(args.voxels,) * 3, cmap=args.cmap,
                       opacity=args.opacity, view=args.view, projection=args.projection,
                       resolution=(args.size, args.size), empty=True)]
-    step = args.step or CHECK_STEP
     worst = 0.0
+    step = f"step {args.step:g} voxel" if args.step is not None else "steps chosen by pilot renders"
     for p in plots:
-        c, cycles, reference = p.check_images(step_voxels=step)
+        c, cycles, reference = p.check_images(step_voxels=args.step)
         print(f"{p.object.name}: Cycles 'check' preset against the reference caster "
-              f"(step {step:g} voxel)\n{c}")
+              f"({step})\n{c}")
         if args.save:
             for path in save_comparison(cycles, reference, args.save, p.object.name):
                 print(f"  wrote {path}")
@@ -375,7 +375,9 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--opacity", default="linear")
     c.add_argument("--view", default="iso")
     c.add_argument("--projection", default="PERSP", choices=["PERSP", "ORTHO"])
-    c.add_argument("--step", type=float, default=None, help="caster step in voxels (default ⅛)")
+    c.add_argument("--step", type=float, default=None,
+                   help="caster step in voxels (default: the coarsest of ½, ¼, ⅛ within the "
+                        "error budget, from pilot renders)")
     c.add_argument("--tolerance", type=float, default=1e-3, help="largest RMSE that passes")
     c.add_argument("--save", metavar="DIR", help="write both images and their difference")
     c.set_defaults(run=check)

@@ -6,7 +6,9 @@ mapper on the same volume, transfer function and camera in the same run, and rep
 Cycles image's RMSE and PSNR against the reference caster (⅛-voxel steps). Preview renders
 at its own 256² and is compared with a 256² reference. The ``check`` rows run twice: on
 the full grid (``cull=False``) and on the culled grid that ``plot`` makes by default
-(volplot.culling); the one-off cost of writing the culled grid is printed too.
+(volplot.culling); the one-off cost of writing the culled grid is printed too. Last,
+``Plot.check()`` end to end, with the step rate its pilot renders choose
+(volplot.check_step).
 
     .venv/bin/python bench/bench_render.py [--sizes 128 256] [--resolution 512]
 """
@@ -75,6 +77,16 @@ def main(argv=None) -> None:
             c = compare(result.rgba, ref, ignore_alpha=True)
             print(f"  {label:<28}{result.seconds:9.2f}{result.seconds / vtk_s:8.1f}"
                   f"{c.rmse:11.2e}{c.psnr:9.1f}")
+        full.object.hide_render, p.object.hide_render = True, False
+        t = time.perf_counter()
+        rate = p.check_step_rate()
+        pilots = time.perf_counter() - t
+        t = time.perf_counter()
+        c = p.check()
+        check_s = time.perf_counter() - t
+        print(f"  Plot.check() end to end (render, reference, compare): step rate {rate:g} "
+              f"from the pilots ({pilots:.2f} s), {check_s:.1f} s = {check_s / vtk_s:.1f}× "
+              f"VTK, RMSE {c.rmse:.2e}")
 
 
 if __name__ == "__main__":

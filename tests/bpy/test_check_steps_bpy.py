@@ -1,0 +1,25 @@
+"""A check picks its steps from its own pilot renders (volplot.check_step): coarse for a
+smooth scene, ¼ voxel for a sharp one, and agrees with the integral either way."""
+
+import numpy as np
+
+import volplot
+from volplot.transfer import TransferFunction
+
+
+def test_smooth_scene_is_checked_at_a_coarse_step_and_a_sharp_one_at_a_fine_one(empty_scene):
+    smooth = volplot.Volume.from_expression("exp(-(x*x + y*y + z*z) / (2 * 0.3**2))",
+                                            ((-1, 1),) * 3, (40, 40, 40))
+    p = volplot.plot(smooth, cmap=TransferFunction.from_colormap(
+        "inferno", vmin=0, vmax=1, opacity=("linear", {"high": 0.6}), unit_distance=0.3),
+        view="iso", resolution=(64, 64), fit="grid", empty=True)
+    assert p.check_step_rate() == 1.0  # measured: 1.3e-5 at step rate 1
+    assert p.check().rmse < 1e-4
+    a = np.zeros((32, 32, 32), np.float32)
+    a[:, :, 10:22] = 1.0  # a slab: a one-voxel fall-off on its faces
+    q = volplot.plot(volplot.Volume.from_array(a, spacing=(0.05,) * 3, origin=(-0.775,) * 3),
+                     cmap=TransferFunction.from_colormap("gray", vmin=0, vmax=1, unit_distance=0.1,
+                                                         opacity=("linear", {"high": 0.3})),
+                     view="iso", resolution=(64, 64), fit="grid", empty=True)
+    assert q.check_step_rate() == 0.25  # measured: 5e-3 at step rate 1, 3.7e-4 at ¼
+    assert q.check().rmse < 1e-3

@@ -1,0 +1,42 @@
+"""The check's steps from an error budget (volplot.check_step) and the caster's with_step."""
+
+import numpy as np
+import pytest
+
+import volplot
+from volplot import check_step
+from volplot.camera import Camera
+from volplot.caster import Raycaster
+from volplot.errors import VolplotError
+from volplot.transfer import TransferFunction
+
+pytestmark = pytest.mark.unit
+
+
+def test_errors_scale_as_the_square_of_the_step():
+    coarse = np.zeros((4, 4, 4))
+    fine = coarse + 3e-5  # the pilots differ by 3e-5: E(1) = 4e-5, E(½) = 1e-5, E(¼) = 2.5e-6
+    errors = check_step.predicted_errors(coarse, fine)
+    assert errors == pytest.approx({1.0: 4e-5, 0.5: 1e-5, 0.25: 2.5e-6})
+    assert check_step.choose(errors) == 0.5  # the budget is 3e-5
+    assert check_step.choose({1.0: 1.0, 0.5: 0.5, 0.25: 0.1}) == 0.25  # the finest if none
+    ref = check_step.predicted_errors(coarse, coarse + 6e-5, check_step.REFERENCE_STEPS)
+    assert ref[0.25] == pytest.approx(2e-5)  # E(½) = 8e-5, over the 1e-5 budget at ¼ too
+    assert check_step.choose(ref, check_step.REFERENCE_BUDGET) == 0.125
+    assert check_step.pilot_resolution((512, 256)) == (64, 32)
+    assert check_step.pilot_resolution((40, 30)) == (40, 30)
+
+
+def test_a_caster_with_another_step_renders_as_a_new_one():
+    volume = volplot.Volume.from_expression("exp(-4*(x*x + y*y + z*z))", ((-1, 1),) * 3,
+                                            (24, 24, 24))
+    tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1, opacity="linear",
+                                        unit_distance=0.3)
+    camera = Camera.frame(volume.bounds, view="iso", resolution=(24, 24))
+    step = 0.25 * volume.spacing[0]
+    with Raycaster(volume, tf) as base, base.with_step(step) as other, \
+            Raycaster(volume, tf, step=step) as new:
+        a, b = other.render(camera, workers=1), new.render(camera, workers=1)
+        assert base.step != step and np.array_equal(a, b)
+    with Raycaster(volume, tf, preintegrated=True) as pre, pytest.raises(VolplotError):
+        pre.with_step(step)
