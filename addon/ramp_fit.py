@@ -88,6 +88,24 @@ def table_window(onset: float | None) -> tuple[float, float]:
     return float((k / cells - onset) / (1.0 - onset)), 1.0
 
 
+def on_window(t, window):
+    """Ramp positions of stops at t ∈ [0, 1] when t maps onto ``window`` of the input."""
+    return window[0] + np.asarray(t, float) * (window[1] - window[0])
+
+
+def off_window(positions, values, window):
+    """Stops of a ramp over its input (``positions``, ``values``) as stops on t ∈ [0, 1],
+    where t maps onto ``window``: those inside it, plus its two ends with the ramp's values
+    there (an input clamped to the window reads the blend of the stops around each end)."""
+    u0, u1 = (float(w) for w in window)
+    values = np.asarray(values)
+    t = (np.asarray(positions, float) - u0) / (u1 - u0)
+    inside = (t > 0) & (t < 1)
+    ends = interpolate(positions, values, [u0, u1])
+    return (np.concatenate([[0.0], t[inside], [1.0]]),
+            np.concatenate([ends[:1], values[inside], ends[1:]]))
+
+
 def _hat(x, idx):
     """Segment and weight of every sample between the chosen sample indices ``idx``.
 

@@ -21,7 +21,7 @@ import numpy as np
 from . import compat, culling
 from .errors import SceneError
 from .material import FRAMES, GRADIENT_GRID, labels_spec, material_spec
-from .ramp_fit import interpolate
+from .ramp_fit import off_window, on_window
 from .render_settings import RenderSettings, preset
 from .vdb import write_vdb
 from .version import __version__
@@ -165,22 +165,6 @@ def _fill_ramp(node, positions, values, interpolation: str) -> None:
         el.color = (*v[:3], 1.0) if v.size >= 3 else (1.0, 1.0, 1.0, float(v[0]))
 
 
-def _on_window(t, window):
-    """Ramp positions of stops at t ∈ [0, 1] when t maps onto ``window`` of the input."""
-    return window[0] + np.asarray(t, float) * (window[1] - window[0])
-
-
-def _off_window(positions, values, window):
-    """The inverse of _on_window for stops read back from a ramp: their t, cut to the
-    window (where the clamped input can reach) with the ramp's values at its ends."""
-    u0, u1 = window
-    t = (np.asarray(positions, float) - u0) / (u1 - u0)
-    inside = (t > 0) & (t < 1)
-    ends = interpolate(positions, values, [u0, u1])
-    return (np.concatenate([[0.0], t[inside], [1.0]]),
-            np.concatenate([ends[:1], np.asarray(values)[inside], ends[1:]]))
-
-
 def ramp_window(material) -> tuple[float, float]:
     """Where the data range lies on the input of a volplot material's ramps (the data
     Map Range's output range; RampSpec.window). A label map's material has none: (0, 1)."""
@@ -228,9 +212,9 @@ def build_material(tf, grid: str, unit_distance: float, material=None, clip_plan
     t["volplot.normalize"].inputs[3].default_value = u0
     t["volplot.normalize"].inputs[4].default_value = u1
     colour_window = (0.0, 1.0) if tf.color_field else spec.window
-    _fill_ramp(t["volplot.color_ramp"], _on_window(spec.color_positions, colour_window),
+    _fill_ramp(t["volplot.color_ramp"], on_window(spec.color_positions, colour_window),
                spec.colors_linear, spec.interpolation)
-    _fill_ramp(t["volplot.opacity_ramp"], _on_window(spec.opacity_positions, spec.window),
+    _fill_ramp(t["volplot.opacity_ramp"], on_window(spec.opacity_positions, spec.window),
                spec.opacity_values, spec.interpolation)
     if tf.gradient_ramp is not None:
         pos, val = tf.gradient_ramp
@@ -276,9 +260,9 @@ def read_material(material):
     cpos, colors, interp = _read_ramp(t["volplot.color_ramp"], 3)
     opos, alphas, _ = _read_ramp(t["volplot.opacity_ramp"], 1)
     if (u0, u1) != (0.0, 1.0):
-        opos, alphas = _off_window(opos, alphas, (u0, u1))
+        opos, alphas = off_window(opos, alphas, (u0, u1))
         if "volplot.color.attribute" not in t:
-            cpos, colors = _off_window(cpos, colors, (u0, u1))
+            cpos, colors = off_window(cpos, colors, (u0, u1))
     spec = RampSpec(color_positions=cpos, colors_linear=colors, opacity_positions=opos,
                     opacity_values=alphas, color_error=np.zeros(3), opacity_error=0.0,
                     interpolation=interp)

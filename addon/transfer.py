@@ -37,7 +37,14 @@ from .colorspace import error_units, linear_to_srgb, srgb_to_linear
 from .datastats import _finite, _percent, data_range, histogram
 from .errors import TransferFunctionError
 from .file_checks import check_json
-from .ramp_fit import CYCLES_RAMP_TABLE, MAX_STOPS, fit_ramp, interpolate, table_window
+from .ramp_fit import (
+    CYCLES_RAMP_TABLE,
+    MAX_STOPS,
+    fit_ramp,
+    interpolate,
+    off_window,
+    table_window,
+)
 
 SCHEMA = "volplot.transfer_function"
 SCHEMA_VERSION = 1
@@ -405,12 +412,7 @@ class TransferFunction:
         the blend of the samples around them."""
         u0, u1 = (float(w) for w in window)
         u = np.linspace(0.0, 1.0, int(n))
-        ts = (u - u0) / (u1 - u0)
-        values = curve(np.clip(ts, 0.0, 1.0))
-        inside = (ts > 0) & (ts < 1)
-        ends = interpolate(u, values, [u0, u1])
-        return (np.concatenate([[0.0], ts[inside], [1.0]]),
-                np.concatenate([ends[:1], values[inside], ends[1:]]))
+        return off_window(u, curve(np.clip((u - u0) / (u1 - u0), 0.0, 1.0)), window)
 
     def to_ramps(self, max_stops=MAX_STOPS, voxel_depth=1.0):
         """The Color Ramp stops for colour (linear RGB) and opacity, fitted to ``max_stops``.

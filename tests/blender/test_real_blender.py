@@ -1,22 +1,17 @@
 """The bpy-tier tests inside a real Blender binary (Debian trixie's Blender 4.3, in a
 debootstrap root built and cached by tools/real_blender.sh; needs root)."""
 
-import subprocess
 from pathlib import Path
 
 from no_harm import assert_no_harm, user_session
+from tier import assert_tier_passes
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_bpy_tier_passes_in_blender_4_3():
-    proc = subprocess.run([str(ROOT / "tools" / "real_blender.sh"), "trixie"], cwd=ROOT,
-                          capture_output=True, text=True, timeout=1800)
-    tail = proc.stdout[-3000:] + proc.stderr[-2000:]
-    assert proc.returncode == 0, tail
-    summary = proc.stdout.strip().splitlines()[-1]  # pytest's closing line, in stdout
-    assert "Blender 4.3" in proc.stdout and " passed" in summary, tail
-    assert "failed" not in summary and "error" not in summary, tail
+    assert_tier_passes([str(ROOT / "tools" / "real_blender.sh"), "trixie"], "Blender 4.3",
+                       timeout=1800)
 
 
 def test_installed_zip_runs_readme_and_examples_twice_in_blender_4_3(tmp_path):
