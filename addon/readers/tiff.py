@@ -21,6 +21,7 @@ import struct
 
 import numpy as np
 
+from ..budget import check_voxels
 from ..errors import ReaderError
 from ._common import build, describe, frame_keys, natural_sorted, need, reading, reorient, unit_name
 
@@ -43,6 +44,7 @@ def _series(tif, path, series: int | None):
         raise ReaderError(f"{path} has no series {series}; it holds {n} (0 … {n - 1})")
     chosen = tif.series[int(series)]
     _check_complete(tif, chosen, path)
+    check_voxels(chosen.shape, f"{path}: its image series")  # before tifffile allocates it
     return chosen
 
 
@@ -199,6 +201,8 @@ def _stack(files, tifffile) -> np.ndarray:
     for f in files:
         with reading(f, "TIFF"), tifffile.TiffFile(f) as tif:
             _check_chain(tif, f)
+            if tif.series:
+                check_voxels((*tif.series[0].shape, len(files)), f"{f.parent}: its stack")
             img = tif.asarray()
         img = np.squeeze(img)
         if img.ndim != 2 or (slices and img.shape != slices[0].shape):

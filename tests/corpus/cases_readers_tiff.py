@@ -188,3 +188,33 @@ def _(tmp):
     for k in (10, 1, 2):
         tifffile.imwrite(folder / f"s{k}.tif", np.full((3, 4), k, np.uint8))
     return call("load", folder)
+
+
+def _claiming(path, width=60000, height=60000):
+    """Overwrite the pages' ImageWidth and ImageLength in place: a small compressed file
+    whose header claims far more pixels than it holds."""
+    with tifffile.TiffFile(path, mode="r+b") as tif:
+        for page in tif.pages:
+            page.tags["ImageWidth"].overwrite(width)
+            page.tags["ImageLength"].overwrite(height)
+    return path
+
+
+@case("tiff: compressed pages claiming 2×60000×60000 pixels", "huge", peak_mib=32,
+      raises=ReaderError, match=r"v\.tif: its image series has 2×60000×60000 = 7\.2e\+09 voxels "
+                                r".*more than the budget")
+def _(tmp):
+    return call("load", _claiming(_tif(tmp, a=np.ones((2, 16, 16), np.uint8),
+                                       compression="zlib")))
+
+
+@case("tiff: a slice folder whose slices claim 60000×60000 pixels", "huge", peak_mib=32,
+      raises=ReaderError, match=r"slices: its stack has 60000×60000×3 = 1\.08e\+10 voxels")
+def _(tmp):
+    folder = tmp / "slices"
+    folder.mkdir()
+    for k in range(3):
+        tifffile.imwrite(folder / f"s{k}.tif", np.full((16, 16), k, np.uint8),
+                         compression="zlib")
+        _claiming(folder / f"s{k}.tif")
+    return call("load", folder)
