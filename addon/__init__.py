@@ -20,7 +20,7 @@ _LAZY = {
     "plot": "plotting", "frame_object": "plotting", "Plot": "plotting",
     "add_to_scene": "scene", "render": "cycles",
     "TransferFunction": "transfer", "Camera": "camera", "raycast": "caster",
-    "compare": "metrics",
+    "compare": "metrics", "render_frames": "frames",
 }
 
 __all__ = ["Volume", "VolplotError", "__version__", "as_volume", "load", "read_vdb",

@@ -1,13 +1,8 @@
-"""Animations: turntables and time series as numbered frames, each an output with its own
-sidecar, then a GIF or MP4 of them.
+"""Animations: the recipes of a turntable, a camera path or a time series, one per frame
+(rendered as frame jobs, volplot.frames), then a GIF or MP4 of the frames.
 
-A frame already on disk whose sidecar records the same job (``provenance.matches``) is not
-rendered again, so an interrupted run resumes where it stopped. A time series keeps one
-colour and opacity range across its frames (taken from all of them), so the colorbar means
-the same in every frame.
-
->>> frame_paths("out/spin.png", 3)
-['out/spin_0000.png', 'out/spin_0001.png', 'out/spin_0002.png']
+A time series keeps one colour and opacity range across its frames (taken from all of
+them), so the colorbar means the same in every frame.
 """
 
 from __future__ import annotations
@@ -24,12 +19,6 @@ from .errors import VolplotError
 
 class AnimationError(VolplotError, ValueError):
     """An animation that cannot be made as asked."""
-
-
-def frame_paths(output, n: int) -> list[str]:
-    """``n`` numbered paths from ``output``: ``spin.png`` → ``spin_0000.png`` …"""
-    p = Path(output)
-    return [str(p.with_name(f"{p.stem}_{k:04d}{p.suffix}")) for k in range(n)]
 
 
 def turntable(recipe: provenance.Recipe, volume, n_frames: int, axis: str = "z",
@@ -101,11 +90,12 @@ def _slerp(a, b, u: float):
 
 
 def series_range(frames) -> tuple[float, float]:
-    """One value range for a whole time series: the lowest of the frames' 1st and the
-    highest of their 99th percentiles (each frame read once)."""
-    from .datastats import data_range
+    """One value range for a whole time series: the lowest and the highest of the frames'
+    robust ranges (1st and 99th percentiles of the non-background values, as a still takes
+    them), each frame read once, slab by slab (volplot.data_summary)."""
+    from .data_summary import robust_range, summarize
 
-    lows, highs = zip(*(data_range(f.array()) for f in frames))
+    lows, highs = zip(*(robust_range(summarize(f)) for f in frames))
     return min(lows), max(highs)
 
 
@@ -122,46 +112,6 @@ def series(recipe: provenance.Recipe, frames: list, folder) -> list[provenance.R
             "frame")) if source else provenance.describe_input(volume, folder))
         out.append(dataclasses.replace(recipe, input=described))
     return out
-
-
-def render(recipes, output, volumes=None, folder=None, progress=None) -> dict:
-    """Render every frame not already on disk with a matching sidecar; returns
-    {"frames": paths, "rendered": indices, "skipped": indices}. ``volumes``: one Volume
-    per frame (or one for all), else each frame's input is read from its recipe. A frame
-    bar shows on a terminal (volplot.progress)."""
-    from .progress import bar
-
-    paths = frame_paths(output, len(recipes))
-    done = {"frames": paths, "rendered": [], "skipped": []}
-    with bar(len(recipes), "frames", unit="frame") as frames:
-        _render_all(recipes, paths, volumes, folder, done, frames, progress)
-    return done
-
-
-def _render_all(recipes, paths, volumes, folder, done, frames, progress) -> None:
-    from .render_job import load_input, run
-
-    for k, (recipe, path) in enumerate(zip(recipes, paths)):
-        if _already(path, recipe):
-            done["skipped"].append(k)
-        else:
-            volume = volumes[k] if isinstance(volumes, list) else volumes
-            if volume is None:
-                volume = load_input(recipe, folder or Path(path).parent)
-            run(recipe, path, volume=volume)
-            done["rendered"].append(k)
-        frames.update(1)
-        if progress is not None:
-            progress(k + 1, len(recipes))
-
-
-def _already(path, recipe) -> bool:
-    if not Path(path).exists():
-        return False
-    try:
-        return provenance.matches(provenance.read_sidecar(path), recipe)
-    except VolplotError:
-        return False
 
 
 def write_movie(frames, output, fps: float = 12.0) -> Path:

@@ -1,4 +1,5 @@
-"""The volplot command line: demo, render, figure, animate, check, convert and info.
+"""The volplot command line: demo, render, figure, animate, render-frames, check, convert
+and info.
 
 Errors volplot raises on purpose, and bad arguments, are printed as one line and exit with
 status 2; a check that fails its tolerance exits with 1.
@@ -185,8 +186,8 @@ def figure(args) -> int:
     with quiet():
         for k, panel in enumerate(panels):
             own = {key: value for key, value in panel.items() if key != "title"}
-            job = _spec_arguments(spec_path, {**spec.get("defaults", {}), **own,
-                                              **figure_wide}, k)
+            job = _options_namespace({**spec.get("defaults", {}), **own, **figure_wide},
+                                     spec_path.parent, f"{spec_path}: panel {k}")
             volume, recipe = _job(job, out)
             jobs.append((volume, dataclasses.replace(
                 recipe, figure={**recipe.figure, "titles": [panel.get("title", "")]})))
@@ -200,26 +201,36 @@ def figure(args) -> int:
     return 0
 
 
-def _spec_arguments(spec_path: Path, options: dict, k: int):
-    """The `volplot render` arguments of panel ``k`` of a spec (paths relative to it)."""
+def _options_namespace(options: dict, base: Path, where: str):
+    """The `volplot render` arguments that ``options`` give (paths relative to ``base``;
+    ``where`` names them in errors)."""
     from .render_job import names_file
 
     if "input" not in options:
-        raise VolplotError(f"{spec_path}: panel {k} has no \"input\"")
+        raise VolplotError(f"{where} has no \"input\"")
     args = parser().parse_args(["render", "placeholder"])
     for key, value in options.items():
         name = key.replace("-", "_")
         if name in ("input", "tf") and names_file(value):
-            value = str(spec_path.parent / value) if not Path(value).is_absolute() else value
+            value = str(base / value) if not Path(value).is_absolute() else value
         if not hasattr(args, name) or name in ("out", "from_", "check"):
-            raise VolplotError(f"{spec_path}: panel {k}: unknown option {key!r}")
+            raise VolplotError(f"{where}: unknown option {key!r}")
         setattr(args, name, value)
     return args
 
 
-def animate(args) -> None:
-    """Frames of a turntable or a time series, each with its sidecar, then a GIF or MP4."""
+def job_from_options(options: dict, out: Path, base: Path, where: str):
+    """The volume and recipe of one `volplot render` job given as a dict of its options
+    (JSON names: ``"opacity_from": "30%"``), relative paths from ``base``."""
+    return _job(_options_namespace(options, base, where), out)
+
+
+def animate(args) -> int:
+    """Frames of a turntable, camera path or time series, each with its sidecar, rendered
+    as frame jobs (volplot.frames), then a GIF or MP4."""
     from . import animation
+    from .frames.command import run_jobs
+    from .frames.jobs import jobs_from_recipes
     from .quiet import quiet
     from .readers import load
 
@@ -238,23 +249,23 @@ def animate(args) -> None:
             if args.clim is None:
                 args.clim = animation.series_range(frames)
             _, recipe = _job(args, out, volume=frames[0])
-            recipes, volumes = animation.series(recipe, frames, out.parent), frames
+            recipes = animation.series(recipe, frames, out.parent)
         elif args.path:
             volume, recipe = _job(args, out)
             recipes = animation.camera_path(recipe, volume, args.path.split(","), args.frames)
-            volumes = volume
         else:
             volume, recipe = _job(args, out)
             recipes = animation.turntable(recipe, volume, args.turntable, args.axis,
                                           args.view)
-            volumes = volume
-        done = animation.render(recipes, out, volumes=volumes)
-    print(f"volplot animate: {len(done['rendered'])} frames rendered, "
-          f"{len(done['skipped'])} already there: {done['frames'][0]} …")
+    jobs = jobs_from_recipes(recipes, out)
+    status = run_jobs(jobs, args, "volplot animate")
+    if status or args.write_jobs:
+        return status
     for movie in (args.gif, args.mp4):
         if movie:
-            written = animation.write_movie(done["frames"], movie, args.fps)
+            written = animation.write_movie([job.output for job in jobs], movie, args.fps)
             print(f"volplot animate: wrote {written}")
+    return 0
 
 
 def _remake(args):
@@ -347,6 +358,7 @@ def info(args) -> None:
 
 def parser() -> argparse.ArgumentParser:
     """The argument parser (one sub-command per job)."""
+    from .frames.command import add_parser as frames_parser
     top = _Parser(prog="volplot", description=__doc__.splitlines()[0],
                   epilog="--verbose anywhere shows Blender's own output; --quiet hides the "
                   "progress bars (shown on a terminal only); --debug shows the traceback of "
@@ -392,6 +404,7 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--labels", action="store_true", help="the file is a label map")
     v.set_defaults(run=convert)
     _render_parser(sub)
+    frames_parser(sub, _job_arguments)
     f = sub.add_parser("figure", help="a multi-panel figure from a JSON spec (views, transfer "
                        "functions or volumes side by side)",
                        description="SPEC is JSON: {\"panels\": [{\"input\": \"a.nii.gz\", "
@@ -407,6 +420,8 @@ def parser() -> argparse.ArgumentParser:
 
 
 def _render_parser(sub) -> None:
+    from .frames.command import add_frames_options
+
     r = sub.add_parser("render", help="render a volume to an image or a journal figure, with a "
                        "provenance sidecar; or remake one (--from)",
                        description="Render INPUT (a volume file, or an expression on [-1, 1]^3) "
@@ -443,6 +458,7 @@ def _render_parser(sub) -> None:
     a.add_argument("--gif", help="also write this GIF of the frames")
     a.add_argument("--mp4", help="also write this MP4 (needs imageio-ffmpeg)")
     a.add_argument("--fps", type=float, default=12.0, help="frames per second (default 12)")
+    add_frames_options(a)
     _job_arguments(a)
     a.set_defaults(run=animate)
 

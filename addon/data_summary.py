@@ -31,16 +31,22 @@ PERCENTILES = np.linspace(0.0, 100.0, 101)
 ROBUST = (1.0, 99.0)
 
 
-def _sample(a: np.ndarray) -> np.ndarray:
-    flat = a.reshape(-1)
-    step = max(1, -(-flat.size // MAX_SAMPLES))
-    return flat[::step]
+def sample_values(volume) -> np.ndarray:
+    """Every k-th voxel in C order, at most :data:`MAX_SAMPLES`, read one x-slab at a time
+    (a lazy source is never read whole)."""
+    size = int(np.prod(volume.shape))
+    step = max(1, -(-size // MAX_SAMPLES))
+    parts, plane = [], int(np.prod(volume.shape[1:]))
+    for i0, slab in volume.slabs():
+        start = -(i0 * plane) % step  # the first index of the slab on the global stride
+        parts.append(slab.reshape(-1)[start::step].copy())
+    return np.concatenate(parts)
 
 
 def summarize(volume) -> dict:
     """min/max of the whole grid, the background value, and percentiles, histogram counts
     (:data:`BINS` bins over [min, max]) and label classes of the non-background values."""
-    values = _sample(volume.array())
+    values = sample_values(volume)
     values = values[np.isfinite(values)]
     if values.size == 0:
         raise VolplotError(f"{volume.name!r} has no finite values to plot")

@@ -198,6 +198,12 @@ def load_input(recipe: provenance.Recipe, folder, allow_changed: bool = False):
     """The recipe's input as a Volume: an expression is sampled again, a file is found
     (relative to ``folder``, else at its recorded path), checked against its SHA-256 and
     read with the recorded reader options and frame."""
+    return input_frame(read_input(recipe, folder, allow_changed), recipe)
+
+
+def read_input(recipe: provenance.Recipe, folder, allow_changed: bool = False):
+    """What :func:`load_input` reads before it picks the frame: a Volume, or every frame
+    of a time series (so that a worker can keep them for the series' other frames)."""
     from .readers import load
     from .volume import as_volume
 
@@ -206,8 +212,16 @@ def load_input(recipe: provenance.Recipe, folder, allow_changed: bool = False):
         return as_volume(inp["expression"], bounds=inp["bounds"], shape=inp["shape"],
                          **inp.get("options", {}))
     path = provenance.resolve_input(recipe, folder, allow_changed=allow_changed)
-    frames = load(path, **inp.get("options", {}))
-    return as_volume(frames, frame=inp.get("frame")) if isinstance(frames, list) else frames
+    return load(path, **inp.get("options", {}))
+
+
+def input_frame(loaded, recipe: provenance.Recipe):
+    """The recipe's frame of what :func:`read_input` read."""
+    from .volume import as_volume
+
+    if isinstance(loaded, list):
+        return as_volume(loaded, frame=recipe.input.get("frame"))
+    return loaded
 
 
 def _write_figure(output: Path, panels, figure: dict, recipe) -> None:

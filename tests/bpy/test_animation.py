@@ -26,7 +26,7 @@ def test_a_turntable_resumes_without_rendering_again(blob, tmp_path):
     proc = run("animate", str(blob), "--turntable", "4", *SMALL, "-o", str(out),
                "--gif", str(tmp_path / "spin.gif"))
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert "4 frames rendered, 0 already there" in proc.stdout
+    assert "4 frames: 4 rendered, 0 already there, 0 failed" in proc.stdout
     frames = [tmp_path / "spin" / f"spin_{k:04d}.png" for k in range(4)]
     cams = [read_sidecar(f).to_camera() for f in frames]
     centre = np.asarray(cams[0].target)
@@ -38,13 +38,13 @@ def test_a_turntable_resumes_without_rendering_again(blob, tmp_path):
     with Image.open(tmp_path / "spin.gif") as gif:
         assert gif.n_frames == 4 and gif.size == (40, 40)
     again = run("animate", str(blob), "--turntable", "4", *SMALL, "-o", str(out))
-    assert "0 frames rendered, 4 already there" in again.stdout, again.stderr[-2000:]
+    assert "4 frames: 0 rendered, 4 already there" in again.stdout, again.stderr[-2000:]
     frames[2].unlink()
     resumed = run("animate", str(blob), "--turntable", "4", *SMALL, "-o", str(out))
-    assert "1 frames rendered, 3 already there" in resumed.stdout
+    assert "4 frames: 1 rendered, 3 already there" in resumed.stdout
     changed = run("animate", str(blob), "--turntable", "4", *SMALL, "--cmap", "magma",
                   "-o", str(out))
-    assert "4 frames rendered, 0 already there" in changed.stdout  # another job
+    assert "4 frames: 4 rendered, 0 already there" in changed.stdout  # another job
 
 
 def test_a_time_series_keeps_one_colour_range_and_makes_an_mp4(tmp_path):

@@ -42,10 +42,16 @@ def blob(tmp_path):
 
 
 def test_a_terminal_gets_bars_of_samples_and_frames(blob, tmp_path):
-    status, drawn = run_on_a_terminal("animate", str(blob), "--turntable", "2", "--size",
-                                      "24x24", "--samples", "3", "-o", "f.png", cwd=tmp_path)
+    status, drawn = run_on_a_terminal("render", str(blob), "--size", "24x24", "--samples",
+                                      "3", "-o", "r.png", cwd=tmp_path)
     assert status == 0, drawn[-2000:]
-    assert "frames:" in drawn and "Cycles:" in drawn and "sample" in drawn
+    assert "Cycles:" in drawn and "sample" in drawn
+    status, drawn = run_on_a_terminal("animate", str(blob), "--turntable", "3", "--size",
+                                      "24x24", "--samples", "3", "-o", "f.png", "--workers",
+                                      "2", cwd=tmp_path)
+    assert status == 0, drawn[-2000:]
+    assert "frames:" in drawn and "done 3, failed 0, running 0" in drawn
+    assert "Cycles:" not in drawn  # the workers draw no bars of their own
 
 
 def test_quiet_and_pipes_get_no_bars(blob, tmp_path):

@@ -9,7 +9,7 @@ MODULES = ["volume", "vdb", "expression", "gridfunc", "transfer", "datastats", "
            "colorspace", "opacity", "presets", "ramp_fit", "material", "camera", "caster",
            "metrics", "pixel_filter", "render_settings", "vtk_peer", "readers", "atomic",
            "file_checks", "module_alias", "provenance", "framing", "quiet", "figure.colorbar",
-           "figure.overlays", "figure.layout", "look", "animation", "progress", "figure.deep"]
+           "figure.overlays", "figure.layout", "look", "frames.jobs", "progress", "figure.deep"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -1,0 +1,226 @@
+"""Render many frames through Dask's distributed engine: a ``LocalCluster`` of worker
+processes sized to this machine by default, or an existing cluster given by its scheduler
+address (``tcp://host:8786``; dask-jobqueue for Slurm, PBS, SGE: docs/distributed.md).
+
+Each frame is one task; a task that raises is retried ``retries`` times, and so is one whose
+worker dies (the cluster's ``allowed-failures``; a ``LocalCluster``'s nanny restarts the
+worker). A frame whose output and sidecar already record the same job is not rendered
+again, and outputs are written atomically, so a rerun after a crash or a kill renders only
+what is missing; the temporary files of a killed writer are removed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import re
+import secrets
+import time
+from pathlib import Path
+
+from .jobs import FrameJob, JobsError
+
+
+@dataclasses.dataclass
+class FramesReport:
+    """What :func:`render_frames` did, by frame index."""
+
+    outputs: list[str]
+    rendered: list[int]
+    skipped: list[int]
+    failed: dict[int, str]
+    seconds: float
+    workers: int
+    warnings: dict[int, list[str]] = dataclasses.field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return not self.failed
+
+    def __str__(self) -> str:
+        n = len(self.outputs)
+        where = f" on {self.workers} worker{'s' * (self.workers != 1)}" if self.workers else ""
+        lines = [f"{n} frames: {len(self.rendered)} rendered, {len(self.skipped)} already "
+                 f"there, {len(self.failed)} failed ({self.seconds:.1f} s{where})"]
+        lines += [f"  frame {k} ({Path(self.outputs[k]).name}) failed: {why}"
+                  for k, why in sorted(self.failed.items())]
+        return "\n".join(lines)
+
+
+def render_frames(jobs, workers: int | None = None, scheduler=None, retries: int = 2,
+                  progress: bool = True) -> FramesReport:
+    """Render every job (:class:`~volplot.frames.FrameJob`) whose output is not already
+    there, on ``workers`` Dask worker processes of a ``LocalCluster`` (None: one per core,
+    at most one per frame; inside the Blender application, whose Python cannot start
+    workers that import bpy, in this process; 0: one after the other in this process,
+    without Dask), or on the cluster of ``scheduler`` (an address or a
+    ``distributed.Client``).
+
+    Returns a :class:`FramesReport`; frames that failed after their retries are listed
+    there, not raised.
+    """
+    jobs = list(jobs)
+    _check(jobs, workers, retries)
+    started = time.monotonic()
+    for job in jobs:
+        _remove_leftovers(job.output)
+    pending = [k for k, job in enumerate(jobs) if not job.done()]
+    report = FramesReport([j.output for j in jobs], [], [k for k in range(len(jobs))
+                                                         if k not in pending], {}, 0.0, 0)
+    from ..progress import bar
+
+    if workers is None and scheduler is None and _in_blender_app():
+        workers = 0  # its Python cannot start processes that import bpy (docs/distributed.md)
+    with bar(len(jobs), "frames", unit="frame") if progress else _no_bar() as b:
+        b.update(len(report.skipped))
+        if pending and workers == 0 and scheduler is None:
+            _in_process(jobs, pending, retries, report, b)
+        elif pending:
+            _on_dask(jobs, pending, workers, scheduler, retries, report, b)
+    for job in jobs:
+        _remove_leftovers(job.output)
+    report.seconds = time.monotonic() - started
+    return report
+
+
+def _check(jobs, workers, retries) -> None:
+    if not all(isinstance(j, FrameJob) for j in jobs):
+        raise JobsError("render_frames takes FrameJob objects (volplot.frames: "
+                        "jobs_from_recipes, sweep, read_jobs)")
+    outputs = [j.output for j in jobs]
+    twice = sorted({o for o in outputs if outputs.count(o) > 1})
+    if twice:
+        raise JobsError(f"several jobs write {twice[0]}; give each frame its own output")
+    for name, value in (("workers", workers), ("retries", retries)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int)
+                                  or value < 0):
+            raise JobsError(f"{name} must be a whole number ≥ 0, got {value!r}")
+
+
+def _remove_leftovers(output: str) -> None:
+    """Remove the temporary files (volplot.atomic) that a killed writer left beside
+    ``output`` and its sidecar."""
+    path = Path(output)
+    for name in (path.name, path.name + ".json"):
+        stem, suffix = Path(name).stem, Path(name).suffix
+        pattern = re.compile(rf"\.{re.escape(stem)}\.[0-9a-f]{{16}}\.part{re.escape(suffix)}")
+        if path.parent.is_dir():
+            for leftover in path.parent.glob(f".{stem}.*.part{suffix}"):
+                if pattern.fullmatch(leftover.name):
+                    leftover.unlink(missing_ok=True)
+
+
+def _in_process(jobs, pending, retries, report, b) -> None:
+    from .worker import render
+
+    for k in pending:
+        for attempt in range(retries + 1):
+            try:
+                _record(report, k, render(jobs[k]))
+                break
+            except Exception as exc:  # a frame's failure is reported, the run goes on
+                if attempt == retries:
+                    report.failed[k] = _reason(exc, retries)
+        b.update(1)
+        b.set_postfix_str(_status(report, 0))
+
+
+def _in_blender_app() -> bool:
+    """Whether this is Blender's own Python (not the bpy module), whose spawned processes
+    run a Python without bpy."""
+    import sys
+
+    return "bpy" in sys.modules and bool(sys.modules["bpy"].app.binary_path)
+
+
+def _on_dask(jobs, pending, workers, scheduler, retries, report, b) -> None:
+    try:
+        import dask
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise JobsError("rendering frames in parallel needs Dask (pip install dask "
+                        "distributed, as pinned in constraints.txt); or render them here, "
+                        "one after the other, with workers=0 (--workers 0)") from None
+
+    from .worker import cores, run
+
+    cluster = client = None
+    try:
+        with dask.config.set({"distributed.scheduler.allowed-failures": retries}):
+            if scheduler is None:
+                n = min(workers or cores(), len(pending))
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.ERROR)
+                client = Client(cluster)
+            else:
+                client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+        by_host = _workers_by_host(client)
+        report.workers = sum(by_host.values())
+        tag = f"volplot-frame-{secrets.token_hex(4)}"
+        futures = {client.submit(run, jobs[k].to_dict(), by_host, key=f"{tag}-{k}",
+                                 retries=retries, pure=False): k for k in pending}
+        for future in as_completed(futures):
+            k = futures[future]
+            if future.status == "finished":
+                _record(report, k, future.result())
+            else:
+                report.failed[k] = _reason(future.exception(), retries)
+            b.update(1)
+            b.set_postfix_str(_status(report, _running(client, tag)))
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _workers_by_host(client) -> dict:
+    """Worker processes per host: Cycles' threads are that host's cores shared among them."""
+    hosts: dict = {}
+    for address in client.scheduler_info(n_workers=-1)["workers"]:
+        host = address.rsplit(":", 1)[0]
+        hosts[host] = hosts.get(host, 0) + 1
+    if not hosts:
+        raise JobsError("the Dask cluster has no workers; start some (dask worker ADDRESS) "
+                        "or leave out the scheduler to use this machine")
+    return hosts
+
+
+def _record(report, k: int, result: dict) -> None:
+    (report.skipped if result.get("skipped") else report.rendered).append(k)
+    if result.get("warnings"):
+        report.warnings[k] = result["warnings"]
+
+
+def _reason(exc, retries: int) -> str:
+    from distributed import KilledWorker
+
+    if isinstance(exc, KilledWorker):
+        return (f"its worker died {retries + 1} times while rendering it (killed, out of "
+                "memory or crashed)")
+    tries = f" ({retries + 1} tries)" if retries else ""
+    return f"{type(exc).__name__}: {exc}{tries}"
+
+
+def _running(client, tag: str) -> int:
+    try:
+        return sum(str(key).startswith(tag) for keys in client.processing().values()
+                   for key in keys)
+    except Exception:  # a progress figure only: the scheduler may be going away
+        return 0
+
+
+def _status(report, running: int) -> str:
+    return (f"done {len(report.rendered) + len(report.skipped)}, failed "
+            f"{len(report.failed)}, running {running}")
+
+
+class _no_bar:
+    def __enter__(self):
+        from ..progress import _Silent
+
+        return _Silent()
+
+    def __exit__(self, *exc):
+        return False
+
