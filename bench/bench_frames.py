@@ -1,12 +1,15 @@
 """Frames per minute through Dask (volplot.frames): one worker on one core, two workers on
-two cores, and one worker whose Cycles takes both cores, all in one run.
+two cores, and one worker whose Cycles takes both cores, all in one run; and, as the
+machine's ceiling, plain processes without Dask on one and on two cores.
 
-A time series of the paper's function (its lobes swelling frame by frame, ``--voxels``³
-float32 .npy files) is rendered with the publication preset at ``--size``². Each
-configuration gets a fresh ``LocalCluster`` whose workers have imported bpy before the
-clock starts (their start is timed on its own), and a fresh output folder. The cores a
-worker may use are set through the process's CPU affinity, which the worker processes
-inherit and volplot.frames.worker reads to set Cycles' threads.
+"frame s" is a frame's time in its worker, "Cycles s" the render's part of it. Each cluster
+is the one render_frames starts (frames.runner.local_cluster: every worker on its own share
+of the cores, dealt from this process's CPU affinity, which is set for each
+configuration). The frames are a time series of the paper's function, its lobes swelling
+frame by frame (``--voxels``³ float32 .npy files), rendered with the publication preset
+at ``--size``². Each configuration gets a fresh cluster whose workers have imported bpy and
+probed the build before the clock starts (their start is timed on its own), and a fresh
+output folder.
 
     .venv/bin/python bench/bench_frames.py [--frames 8] [--voxels 64] [--size 320]
 """
@@ -45,23 +48,30 @@ def jobs_for(pattern: str, out: Path, size: int):
     return jobs_from_recipes(animation.series(recipe, frames, out.parent), out)
 
 
-def timed(jobs, workers: int, cpus: set) -> tuple[float, float, list]:
-    """(seconds to start the warmed cluster, seconds to render, per-frame Cycles seconds)."""
-    from distributed import Client, LocalCluster
-
-    from volplot.frames import render_frames
+def _warm() -> None:
+    """What a worker does once, before its first frame: import bpy, probe the build."""
     from volplot.frames.worker import _unshadow_bpy
 
+    _unshadow_bpy()
+    from volplot.build_probe import require_grid_volumes
+
+    require_grid_volumes()
+
+
+def timed(jobs, workers: int, cpus: set) -> tuple[float, float, list]:
+    """(seconds to start the warmed cluster, seconds to render, per-frame Cycles seconds)."""
+    from volplot.frames import render_frames
+    from volplot.frames.runner import local_cluster
+
     before = os.sched_getaffinity(0)
-    os.sched_setaffinity(0, cpus)  # the workers inherit it
+    os.sched_setaffinity(0, cpus)  # what the workers' shares are dealt from
     try:
         t = time.perf_counter()
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
-                               dashboard_address=None, silence_logs=50)
+        cluster, client = local_cluster(workers)
     finally:
         os.sched_setaffinity(0, before)
-    with cluster, Client(cluster) as client:
-        client.run(lambda: (_unshadow_bpy(), __import__("bpy")))
+    with cluster, client:
+        client.run(_warm)
         start = time.perf_counter() - t
         t = time.perf_counter()
         report = render_frames(jobs, scheduler=client, progress=False)
@@ -70,7 +80,29 @@ def timed(jobs, workers: int, cpus: set) -> tuple[float, float, list]:
     from volplot.provenance import read_sidecar
 
     threads = {read_sidecar(j.output).render["threads"] for j in jobs}
-    return start, seconds, threads
+    wall, cycles = (sum(t[i] for t in report.times.values()) / len(jobs) for i in (0, 1))
+    return start, seconds, threads, wall, cycles
+
+
+def plain(jobs, cpus: list, folder: Path) -> float:
+    """Seconds for one plain process per core in ``cpus`` (no Dask, each started cold:
+    `volplot render-frames --workers 0`) to render its share of ``jobs``: what the machine
+    gives two renders at once, the ceiling of any scheduler."""
+    import subprocess
+    import sys
+
+    from volplot.frames import write_jobs
+
+    Path(jobs[0].output).parent.mkdir()
+    files = [write_jobs(jobs[k::len(cpus)], folder / f"share{k}.json") for k in range(len(cpus))]
+    t = time.perf_counter()
+    procs = [subprocess.Popen([sys.executable, "-m", "volplot", "render-frames", str(f),
+                               "--workers", "0", "--quiet"], stdout=subprocess.DEVNULL,
+                              preexec_fn=lambda c=c: os.sched_setaffinity(0, {c}))
+             for f, c in zip(files, cpus)]
+    if any(p.wait() for p in procs):
+        raise SystemExit("a plain render-frames process failed")
+    return time.perf_counter() - t
 
 
 def main(argv=None) -> None:
@@ -88,19 +120,27 @@ def main(argv=None) -> None:
         tmp = Path(tmp)
         pattern = series(tmp, args.frames, args.voxels)
         print(f"{args.frames} frames of {args.voxels}³ → {args.size}², publication preset")
-        print(f"{'configuration':<38}{'start s':>8}{'render s':>9}{'s/frame':>8}"
-              f"{'frames/min':>11}{'threads':>8}")
+        print(f"{'configuration':<38}{'start s':>8}{'render s':>9}{'frames/min':>11}"
+              f"{'threads':>8}{'frame s':>8}{'Cycles s':>9}")
         rates = {}
         for k, (name, workers, use) in enumerate(runs):
             out = tmp / f"run{k}" / "f.png"
             out.parent.mkdir()
-            start, seconds, threads = timed(jobs_for(pattern, out, args.size), workers, use)
+            start, seconds, threads, wall, cycles = timed(jobs_for(pattern, out, args.size),
+                                                          workers, use)
             rates[name] = 60 * args.frames / seconds
-            print(f"{name:<38}{start:>8.1f}{seconds:>9.1f}{seconds / args.frames * workers:>8.2f}"
-                  f"{rates[name]:>11.1f}{','.join(map(str, sorted(threads))):>8}")
+            print(f"{name:<38}{start:>8.1f}{seconds:>9.1f}{rates[name]:>11.1f}"
+                  f"{','.join(map(str, sorted(threads))):>8}{wall:>8.2f}{cycles:>9.2f}")
         base, two, threaded = (rates[name] for name, _, _ in runs)
-        print(f"2 workers / 1 worker on one core: {two / base:.2f}×; 2 workers / 1 worker "
-              f"with Cycles on both cores: {two / threaded:.2f}×")
+        alone, both = (plain(jobs_for(pattern, tmp / f"plain{n}" / "f.png", args.size),
+                             cpus[:n], tmp) for n in (1, 2))
+        print(f"{'plain processes, no Dask: 1 × 1 core':<38}{'':>8}{alone:>9.1f}"
+              f"{60 * args.frames / alone:>11.1f}")
+        print(f"{'plain processes, no Dask: 2 × 1 core':<38}{'':>8}{both:>9.1f}"
+              f"{60 * args.frames / both:>11.1f}")
+        print(f"2 workers / 1 worker on one core: {two / base:.2f}× (the machine gives two "
+              f"plain processes {alone / both:.2f}×); 2 workers / 1 worker with Cycles on "
+              f"both cores: {two / threaded:.2f}×")
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import os
 import re
 import secrets
 import time
@@ -32,6 +33,8 @@ class FramesReport:
     seconds: float
     workers: int
     warnings: dict[int, list[str]] = dataclasses.field(default_factory=dict)
+    #: Per rendered frame: its seconds in the worker, and Cycles' part of them.
+    times: dict[int, tuple[float, float]] = dataclasses.field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -135,8 +138,7 @@ def _in_blender_app() -> bool:
 
 def _on_dask(jobs, pending, workers, scheduler, retries, report, b) -> None:
     try:
-        import dask
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, as_completed
     except ImportError:
         raise JobsError("rendering frames in parallel needs Dask (pip install dask "
                         "distributed, as pinned in constraints.txt); or render them here, "
@@ -146,14 +148,10 @@ def _on_dask(jobs, pending, workers, scheduler, retries, report, b) -> None:
 
     cluster = client = None
     try:
-        with dask.config.set({"distributed.scheduler.allowed-failures": retries}):
-            if scheduler is None:
-                n = min(workers or cores(), len(pending))
-                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=logging.ERROR)
-                client = Client(cluster)
-            else:
-                client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+        if scheduler is None:
+            cluster, client = local_cluster(min(workers or cores(), len(pending)), retries)
+        else:
+            client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
         by_host = _workers_by_host(client)
         report.workers = sum(by_host.values())
         tag = f"volplot-frame-{secrets.token_hex(4)}"
@@ -174,6 +172,36 @@ def _on_dask(jobs, pending, workers, scheduler, retries, report, b) -> None:
             cluster.close()
 
 
+def local_cluster(n: int, retries: int = 2):
+    """A ``LocalCluster`` of ``n`` worker processes of one thread each, each on its share of
+    this process's cores (frames.core_share), and a client of it. A task whose worker
+    dies is tried ``retries`` more times; a worker holds one task at a time, so that the
+    last frames go to whichever worker is free."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    from .core_share import CoreShare
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": retries,
+                          "distributed.scheduler.worker-saturation": 1.0}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+    client = Client(cluster)
+    client.register_plugin(CoreShare(_shares(n)))
+    return cluster, client
+
+
+def _shares(n: int) -> list[list[int]]:
+    """This process's cores dealt out to ``n`` workers, as evenly as they go."""
+    from .worker import cores
+
+    try:
+        mine = sorted(os.sched_getaffinity(0))
+    except AttributeError:
+        mine = list(range(cores()))
+    return [mine[k::n] for k in range(n)] if len(mine) >= n else [mine] * n
+
+
 def _workers_by_host(client) -> dict:
     """Worker processes per host: Cycles' threads are that host's cores shared among them."""
     hosts: dict = {}
@@ -188,6 +216,8 @@ def _workers_by_host(client) -> dict:
 
 def _record(report, k: int, result: dict) -> None:
     (report.skipped if result.get("skipped") else report.rendered).append(k)
+    if not result.get("skipped"):
+        report.times[k] = (result["wall"], result["seconds"])
     if result.get("warnings"):
         report.warnings[k] = result["warnings"]
 

@@ -23,6 +23,8 @@ from .jobs import FrameJob
 CACHE_SIZE = 4
 _CACHE: OrderedDict = OrderedDict()
 _LOCK = threading.Lock()
+#: Whether this worker runs on a share of the cores of its own (frames.core_share).
+_PINNED = False
 
 
 def run(job: dict, workers_by_host: dict | None = None) -> dict:
@@ -33,7 +35,8 @@ def run(job: dict, workers_by_host: dict | None = None) -> dict:
     _unshadow_bpy()
     os.environ["VOLPLOT_QUIET"] = "1"  # no sample bars from many workers on one terminal
     host = get_worker().address.rsplit(":", 1)[0]
-    threads = max(1, cores() // max(1, (workers_by_host or {}).get(host, 1)))
+    threads = cores() if _PINNED else max(1, cores() // max(1, (workers_by_host or {}).get(
+        host, 1)))
     with _LOCK:
         return render(FrameJob.from_dict(job, job["output"]), threads, clean=True)
 

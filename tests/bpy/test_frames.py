@@ -146,3 +146,29 @@ def test_render_frames_refuses_bad_arguments(tmp_path, bad, message):
         render_frames(jobs, workers=bad)
     with pytest.raises(ValueError, match="several jobs write"):
         render_frames([jobs[0], jobs[0]])
+
+
+def test_each_local_worker_runs_on_cores_of_its_own_also_after_a_restart():
+    from volplot.frames.runner import local_cluster
+
+    mine = sorted(os.sched_getaffinity(0))
+    if len(mine) < 2:
+        pytest.fail("this test needs two cores")
+
+    def shares(client):
+        return sorted(sorted(s) for s in client.run(
+            lambda: os.sched_getaffinity(int(os.listdir("/proc/self/task")[-1]))).values())
+
+    cluster, client = local_cluster(2)
+    with cluster, client:
+        first = shares(client)
+        assert first == sorted([mine[0::2], mine[1::2]])  # disjoint, together all cores
+        pid = next(iter(client.run(os.getpid).values()))
+        os.kill(pid, signal.SIGKILL)
+        deadline = time.monotonic() + 60
+        pids = {}
+        while time.monotonic() < deadline and (pid in pids.values() or len(pids) < 2):
+            time.sleep(0.2)
+            pids = client.run(os.getpid, on_error="ignore")
+        assert pid not in pids.values() and len(pids) == 2
+        assert shares(client) == first  # the restarted worker got its share again
