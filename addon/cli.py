@@ -219,20 +219,20 @@ def _options_namespace(options: dict, base: Path, where: str):
     return args
 
 
-def job_from_options(options: dict, out: Path, base: Path, where: str):
+def job_from_options(options: dict, out: Path, base: Path, where: str, volume=None):
     """The volume and recipe of one `volplot render` job given as a dict of its options
-    (JSON names: ``"opacity_from": "30%"``), relative paths from ``base``."""
-    return _job(_options_namespace(options, base, where), out)
+    (JSON names: ``"opacity_from": "30%"``), relative paths from ``base`` (``volume``:
+    the input already read, as for :func:`_job`)."""
+    return _job(_options_namespace(options, base, where), out, volume=volume)
 
 
 def animate(args) -> int:
     """Frames of a turntable, camera path or time series, each with its sidecar, rendered
     as frame jobs (volplot.frames), then a GIF or MP4."""
     from . import animation
-    from .frames.command import run_jobs
-    from .frames.jobs import jobs_from_recipes
+    from .frames.command import render_options, run_jobs
+    from .frames.jobs import jobs_from_recipes, time_series
     from .quiet import quiet
-    from .readers import load
 
     out = Path(args.out)
     if out.suffix.lower() not in (".png", ".tif", ".tiff"):
@@ -242,22 +242,13 @@ def animate(args) -> int:
             raise VolplotError(f"{movie}: write the animation as .gif or .mp4")
     with quiet():
         if args.series:
-            frames = load(args.input, **({"labels": True} if args.labels else {}))
-            if not isinstance(frames, list):
-                raise VolplotError(f"{args.input} holds one volume, not a time series; "
-                                   "use --turntable N, or a 4-D file or a glob")
-            if args.clim is None:
-                args.clim = animation.series_range(frames)
-            _, recipe = _job(args, out, volume=frames[0])
-            recipes = animation.series(recipe, frames, out.parent)
-        elif args.path:
-            volume, recipe = _job(args, out)
-            recipes = animation.camera_path(recipe, volume, args.path.split(","), args.frames)
+            jobs = time_series(render_options(args), out)
         else:
             volume, recipe = _job(args, out)
-            recipes = animation.turntable(recipe, volume, args.turntable, args.axis,
-                                          args.view)
-    jobs = jobs_from_recipes(recipes, out)
+            recipes = (animation.camera_path(recipe, volume, args.path.split(","), args.frames)
+                       if args.path else animation.turntable(recipe, volume, args.turntable,
+                                                             args.axis, args.view))
+            jobs = jobs_from_recipes(recipes, out)
     status = run_jobs(jobs, args, "volplot animate")
     if status or args.write_jobs:
         return status

@@ -5,8 +5,17 @@ Dask: jobs (volplot.frames.jobs), the worker's side (volplot.frames.worker) and 
 >>> from volplot.frames import FrameJob, render_frames, read_jobs  # doctest: +SKIP
 """
 
-from .jobs import FrameJob, JobsError, frame_paths, jobs_from_recipes, read_jobs, sweep, write_jobs
+from .jobs import (
+                   FrameJob,
+                   JobsError,
+                   frame_paths,
+                   jobs_from_recipes,
+                   read_jobs,
+                   sweep,
+                   time_series,
+                   write_jobs,
+)
 from .runner import FramesReport, render_frames
 
 __all__ = ["FrameJob", "FramesReport", "JobsError", "frame_paths", "jobs_from_recipes",
-           "read_jobs", "render_frames", "sweep", "write_jobs"]
+           "read_jobs", "render_frames", "sweep", "time_series", "write_jobs"]

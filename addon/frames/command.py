@@ -49,7 +49,7 @@ def render_frames_command(args) -> int:
         if not args.out:
             raise VolplotError("a sweep needs the frame name: -o OUT.png")
         vary = dict(_sweep_values(text) for text in args.sweep)
-        jobs = sweep(_render_options(args), vary, args.out)
+        jobs = sweep(render_options(args), vary, args.out)
     elif args.input.lower().endswith(".json"):
         jobs = read_jobs(args.input)
     else:
@@ -76,7 +76,7 @@ def run_jobs(jobs, args, name: str):
     return 1 if report.failed else 0
 
 
-def _render_options(args) -> dict:
+def render_options(args) -> dict:
     """The `volplot render` options of ``args`` as a job's options dict."""
     known = vars(_render_defaults())
     return {k: v for k, v in vars(args).items()

@@ -1,5 +1,6 @@
 """Frame jobs: what one frame of many needs (its recipe and output path), made from an
-animation, a time series, a parameter sweep or a JSON job file, and written as one.
+animation (:func:`jobs_from_recipes`), a time series (:func:`time_series`), a parameter
+sweep (:func:`sweep`) or a JSON job file (:func:`read_jobs`), and written as one.
 
 A job carries file paths and settings, never arrays, so it travels to a worker on another
 machine as a few kilobytes. ``folder`` is where the recipe's relative input path is found
@@ -103,6 +104,29 @@ def sweep(options: dict, vary: dict, output, folder=".") -> list[FrameJob]:
     paths = frame_paths(output, len(combos))
     return [_job_from_options({**options, **c}, path, Path(folder), f"sweep {c}")
             for c, path in zip(combos, paths)]
+
+
+def time_series(options: dict, output, folder=".") -> list[FrameJob]:
+    """One job per frame of the time series ``options["input"]`` names (a 4-D file or a
+    glob such as ``run/t*.npy``), each over the other `volplot render` options, to
+    numbered ``output`` paths; one value range for all frames (volplot.animation
+    .series_range) unless ``options`` give ``clim``."""
+    from ..animation import series, series_range
+    from ..cli import job_from_options
+    from ..readers import load
+
+    base = Path(folder)
+    source = Path(str(options.get("input", "")))
+    frames = load(source if source.is_absolute() else base / source,
+                  **({"labels": True} if options.get("labels") else {}))
+    if not isinstance(frames, list):
+        raise JobsError(f"{source} holds one volume, not a time series; give a 4-D file or "
+                        "a glob (run/t*.npy)")
+    if options.get("clim") is None:
+        options = {**options, "clim": list(series_range(frames))}
+    _, recipe = job_from_options(options, Path(output), base, f"the series {source}",
+                                 volume=frames[0])
+    return jobs_from_recipes(series(recipe, frames, Path(output).parent), output)
 
 
 def read_jobs(path) -> list[FrameJob]:

@@ -35,6 +35,8 @@ class FramesReport:
     warnings: dict[int, list[str]] = dataclasses.field(default_factory=dict)
     #: Per rendered frame: its seconds in the worker, and Cycles' part of them.
     times: dict[int, tuple[float, float]] = dataclasses.field(default_factory=dict)
+    #: Frames after which their worker was restarted to free memory (frames.worker).
+    recycled: list[int] = dataclasses.field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -182,13 +184,36 @@ def local_cluster(n: int, retries: int = 2):
 
     from .core_share import CoreShare
 
+    if _importing_main_in_a_worker():
+        raise JobsError(_MAIN_GUARD)
     with dask.config.set({"distributed.scheduler.allowed-failures": retries,
                           "distributed.scheduler.worker-saturation": 1.0}):
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+        try:
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR)
+        except RuntimeError as exc:  # "Nanny failed to start."
+            raise JobsError(f"the Dask worker processes did not start ({exc}); "
+                            f"{_MAIN_GUARD}") from None
     client = Client(cluster)
     client.register_plugin(CoreShare(_shares(n)))
     return cluster, client
+
+
+#: Python starts each worker process by importing the caller's script again.
+_MAIN_GUARD = ("a script that calls render_frames must do so under `if __name__ == "
+               "\"__main__\":` (each worker process imports the script again, as Python "
+               "does for every process it spawns), or pass workers=0 to render here")
+
+
+def _importing_main_in_a_worker() -> bool:
+    """Whether this is a spawned process importing its parent's script (which then calls
+    render_frames at import, without a ``__main__`` guard)."""
+    import multiprocessing
+    import sys
+
+    main = sys.modules.get("__main__")
+    return (multiprocessing.parent_process() is not None
+            and getattr(main, "__name__", "") == "__mp_main__")
 
 
 def _shares(n: int) -> list[list[int]]:
@@ -215,9 +240,13 @@ def _workers_by_host(client) -> dict:
 
 
 def _record(report, k: int, result: dict) -> None:
-    (report.skipped if result.get("skipped") else report.rendered).append(k)
+    """A pending frame's result. A worker finds one already done only when this run made it
+    (a first try whose result was lost with its worker) or another run did meanwhile."""
+    report.rendered.append(k)
     if not result.get("skipped"):
         report.times[k] = (result["wall"], result["seconds"])
+    if result.get("recycled"):
+        report.recycled.append(k)
     if result.get("warnings"):
         report.warnings[k] = result["warnings"]
 

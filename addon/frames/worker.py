@@ -1,13 +1,18 @@
-"""What a frame worker process runs: one job at a time, each in a clean scene, with Cycles'
-threads set so that the workers on one machine share its cores; the inputs it read are kept
-for the worker's next jobs (a time series' 4-D file is read once per worker).
+"""What a frame worker process runs: one job at a time, each in a scene of its own that is
+removed with everything it made (render_job.run), with Cycles' threads set so that the
+workers on one machine share its cores; the inputs it read are kept for the worker's next
+jobs (a time series' 4-D file is read once per worker).
 
 bpy holds one scene per process and is not thread-safe, so jobs in one process run one after
-the other whatever the worker's thread count.
+the other whatever the worker's thread count. Blender keeps every grid file it rendered
+loaded until its process ends (docs/robustness.md), so a worker that has grown by
+:func:`growth_limit` since its first job is restarted by its nanny after the job: a long
+time series of large grids does not fill the machine.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import os
@@ -25,20 +30,23 @@ _CACHE: OrderedDict = OrderedDict()
 _LOCK = threading.Lock()
 #: Whether this worker runs on a share of the cores of its own (frames.core_share).
 _PINNED = False
+#: This worker's resident MiB after its first job.
+_BASELINE = None
 
 
 def run(job: dict, workers_by_host: dict | None = None) -> dict:
-    """Render one job (``FrameJob.to_dict()``) in this Dask worker process, from a clean
-    scene; ``workers_by_host``: worker processes per host, which share its cores."""
+    """Render one job (``FrameJob.to_dict()``) in this Dask worker process;
+    ``workers_by_host``: worker processes per host, which share its cores and memory."""
     from distributed import get_worker
 
     _unshadow_bpy()
     os.environ["VOLPLOT_QUIET"] = "1"  # no sample bars from many workers on one terminal
-    host = get_worker().address.rsplit(":", 1)[0]
-    threads = cores() if _PINNED else max(1, cores() // max(1, (workers_by_host or {}).get(
-        host, 1)))
+    here = max(1, (workers_by_host or {}).get(get_worker().address.rsplit(":", 1)[0], 1))
+    threads = cores() if _PINNED else max(1, cores() // here)
     with _LOCK:
-        return render(FrameJob.from_dict(job, job["output"]), threads, clean=True)
+        result = render(FrameJob.from_dict(job, job["output"]), threads)
+        result["recycled"] = _recycle_if_grown(here)
+    return result
 
 
 def _unshadow_bpy() -> None:
@@ -59,10 +67,8 @@ def cores() -> int:
         return os.cpu_count() or 1
 
 
-def render(job: FrameJob, threads: int | None = None, clean: bool = False) -> dict:
-    """Render ``job`` here (``clean``: reset Blender to an empty factory scene first, which
-    only a worker process of volplot's own may do); what it did, and the warnings it
-    raised."""
+def render(job: FrameJob, threads: int | None = None) -> dict:
+    """Render ``job`` here; what it did, and the warnings it raised."""
     from ..quiet import quiet
     from ..render_job import run as run_job
 
@@ -74,14 +80,51 @@ def render(job: FrameJob, threads: int | None = None, clean: bool = False) -> di
     started = time.monotonic()
     with warnings.catch_warnings(record=True) as caught, quiet():
         warnings.simplefilter("always")
-        if clean:
-            import bpy
-
-            bpy.ops.wm.read_factory_settings(use_empty=True)
         result = run_job(recipe, job.output, volume=_volume(job), sidecar_folder=job.folder)
     return {"output": job.output, "skipped": False, "seconds": result.seconds,
             "wall": time.monotonic() - started, "pid": os.getpid(), "threads": threads,
             "warnings": sorted({str(w.message) for w in caught})}
+
+
+def resident_mib() -> float:
+    """This process's resident memory, after glibc gave back what it could."""
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def growth_limit(workers_here: int) -> float:
+    """MiB a worker may grow by before it is restarted: ``VOLPLOT_WORKER_GROWTH_MIB``, else
+    a quarter of its share of the machine's memory, at least 1 GiB."""
+    text = os.environ.get("VOLPLOT_WORKER_GROWTH_MIB")
+    if text:
+        return float(text)
+    memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**20
+    return max(1024.0, memory / max(1, workers_here) / 4)
+
+
+def _recycle_if_grown(workers_here: int) -> bool:
+    """After a job: restart this worker (gracefully: its result is delivered first) when it
+    has grown past :func:`growth_limit` since its first job ended; whether it will be."""
+    global _BASELINE
+    try:
+        now = resident_mib()
+    except OSError:  # no /proc (not Linux): never restarted
+        return False
+    if _BASELINE is None:
+        _BASELINE = now
+        return False
+    if now - _BASELINE <= growth_limit(workers_here):
+        return False
+    from distributed import get_worker
+
+    worker = get_worker()
+    worker.loop.add_callback(worker.close_gracefully, restart=True,
+                             reason="volplot: a fresh process frees the grids Blender keeps")
+    return True
 
 
 def _volume(job: FrameJob):

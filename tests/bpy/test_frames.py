@@ -12,11 +12,9 @@ import pytest
 from cli_runner import run
 from PIL import Image
 
-from volplot import animation
-from volplot.frames import FrameJob, jobs_from_recipes, render_frames
+from volplot.frames import FrameJob, render_frames, time_series
 from volplot.frames.worker import cores
 from volplot.provenance import read_sidecar
-from volplot.readers import load
 
 
 def _series(folder, n=6, side=20):
@@ -28,18 +26,11 @@ def _series(folder, n=6, side=20):
 
 
 def _jobs(tmp_path, size="40x40", samples=1, n=6):
-    """The frame jobs `volplot animate --series` makes, one colour range for all."""
-    from volplot.cli import _job, parser
-
-    pattern = _series(tmp_path, n)
+    """The frame jobs of a time series (as `volplot animate --series` makes them)."""
     out = tmp_path / "frames" / "t.png"
     out.parent.mkdir(exist_ok=True)
-    args = parser().parse_args(["animate", pattern, "--series", "-o", str(out), "--size", size,
-                                "--samples", str(samples), "--preset", "check"])
-    frames = load(pattern)
-    args.clim = animation.series_range(frames)
-    _, recipe = _job(args, out, volume=frames[0])
-    return jobs_from_recipes(animation.series(recipe, frames, out.parent), out)
+    return time_series({"input": _series(tmp_path, n), "size": size, "samples": samples,
+                        "preset": "check"}, out)
 
 
 def _pixels(path):
@@ -51,6 +42,8 @@ def test_two_workers_render_a_time_series_and_a_rerun_renders_nothing(tmp_path):
     report = render_frames(jobs, workers=2)
     assert report.ok and sorted(report.rendered) == list(range(6)) and report.workers == 2
     threads = max(1, cores() // 2)  # two workers share the cores
+    ranges = {(j.recipe.transfer().vmin, j.recipe.transfer().vmax) for j in jobs}
+    assert len(ranges) == 1  # one colour range for the whole series
     for job in jobs:
         recipe = read_sidecar(job.output)
         assert recipe.render["threads"] == threads
@@ -66,6 +59,15 @@ def test_two_workers_render_a_time_series_and_a_rerun_renders_nothing(tmp_path):
     assert again.rendered == [] and sorted(again.skipped) == list(range(6))
     assert again.workers == 0  # no cluster was started for nothing
     assert [os.stat(j.output).st_mtime_ns for j in jobs] == stamps
+
+
+def test_a_worker_that_grew_is_restarted_after_its_job(tmp_path, monkeypatch):
+    monkeypatch.setenv("VOLPLOT_WORKER_GROWTH_MIB", "-1")  # any second job grew "too much"
+    jobs = _jobs(tmp_path, n=5)
+    report = render_frames(jobs, workers=2)
+    assert report.ok and sorted(report.rendered) == list(range(5)), str(report)
+    assert report.recycled  # restarted, and the frames after it still rendered
+    assert all(job.done() for job in jobs)
 
 
 def test_a_killed_worker_and_a_failing_job_are_retried_and_reported(tmp_path):
@@ -172,3 +174,23 @@ def test_each_local_worker_runs_on_cores_of_its_own_also_after_a_restart():
             pids = client.run(os.getpid, on_error="ignore")
         assert pid not in pids.values() and len(pids) == 2
         assert shares(client) == first  # the restarted worker got its share again
+
+
+def test_a_script_without_a_main_guard_gets_a_clear_error(tmp_path):
+    import subprocess
+    import sys
+
+    _series(tmp_path, 2)
+    (tmp_path / "out").mkdir()
+    script = tmp_path / "unguarded.py"
+    script.write_text("from volplot.frames import render_frames, sweep\n"
+                      "jobs = sweep({'input': 't1.npy', 'size': '24x24', 'samples': 1},\n"
+                      "             {'view': ['+x', '+z']}, 'out/v.png')\n"
+                      "print(render_frames(jobs, workers=2))\n")
+    proc = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 1
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith("volplot.frames.jobs.JobsError: the Dask worker processes did not "
+                           "start") and 'if __name__ == "__main__":' in last, proc.stderr[-3000:]
+    assert not list((tmp_path / "out").iterdir())

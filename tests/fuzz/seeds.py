@@ -7,6 +7,7 @@ encoded as the targets read them (see targets.py). Generated at run time, never 
 from __future__ import annotations
 
 import json
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -216,12 +217,33 @@ TARGETS = {f.__name__: f for f in (numpy, raw, vdb, vtk, nifti, dicom, tiff, nrr
                                    zarr, expression)}
 
 
+#: What the formats' writers vary from run to run (UUIDs, DICOM UIDs, dates, VTK's array
+#: names from memory addresses), replaced byte for byte so that every machine's seeds, and
+#: with ``tools/fuzz.py --seed`` its fuzzing inputs, are the same.
+_VARYING = (
+    (re.compile(rb"[0-9A-Fa-f]{8}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{4}-[0-9A-Fa-f]{12}"),
+     lambda m: re.sub(rb"[0-9A-Fa-f]", b"0", m[0])),
+    (re.compile(rb"(1\.2\.826\.0\.1\.3680043\.8\.498\.)([0-9.]+)"),  # pydicom's UIDs
+     lambda m: m[1] + re.sub(rb"[0-9]", b"1", m[2])),
+    (re.compile(rb"\d{4}-\d{2}-\d{2} \d{2}:\d{2}:\d{2}"), lambda m: b"2000-01-01 00:00:00"),
+    (re.compile(rb"(Name=\"Array )0x[0-9a-f]+"), lambda m: m[1] + b"0x" + b"0" * (
+        len(m[0]) - len(m[1]) - 2)),
+)
+
+
+def fixed(seed: bytes) -> bytes:
+    """``seed`` with what varies between runs made constant (same length, same offsets)."""
+    for pattern, replace in _VARYING:
+        seed = pattern.sub(replace, seed)
+    return seed
+
+
 def write(target: str, folder) -> int:
     """Write the seeds of ``target`` into ``folder``; how many."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="volplot-seeds-") as tmp:
-        seeds = TARGETS[target](Path(tmp))
+        seeds = [fixed(s) for s in TARGETS[target](Path(tmp))]
     for k, seed in enumerate(seeds):
         (folder / f"seed-{k}").write_bytes(seed)
     return len(seeds)
