@@ -13,7 +13,6 @@ from cli_runner import run
 from PIL import Image
 
 from volplot.frames import FrameJob, render_frames, time_series
-from volplot.frames.worker import cores
 from volplot.provenance import read_sidecar
 
 
@@ -41,12 +40,13 @@ def test_two_workers_render_a_time_series_and_a_rerun_renders_nothing(tmp_path):
     jobs = _jobs(tmp_path)
     report = render_frames(jobs, workers=2)
     assert report.ok and sorted(report.rendered) == list(range(6)) and report.workers == 2
-    threads = max(1, cores() // 2)  # two workers share the cores
+    mine = sorted(os.sched_getaffinity(0))
+    threads = {len(mine[0::2]), len(mine[1::2])}  # each worker on its share of the cores
     ranges = {(j.recipe.transfer().vmin, j.recipe.transfer().vmax) for j in jobs}
     assert len(ranges) == 1  # one colour range for the whole series
     for job in jobs:
         recipe = read_sidecar(job.output)
-        assert recipe.render["threads"] == threads
+        assert recipe.render["threads"] in threads
         assert job.done()
     images = [_pixels(j.output) for j in jobs]
     assert all(np.abs(a - b).max() > 10 for a, b in zip(images, images[1:]))  # it moves
