@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import errno
 import os
+import re
 import secrets
 import shutil
 import stat
@@ -47,7 +48,7 @@ def replacing(path, check=None):
         raise WriteError(f"cannot write {path}: {path.parent} is not writable "
                          f"({_cause(path.parent)}); choose another folder")
     while True:  # 64 random bits: a second try is all but impossible
-        tmp = path.with_name(f".{path.stem}.{secrets.token_hex(8)}.part{path.suffix}")
+        tmp = _temporary(path, secrets.token_hex(8))
         if not tmp.exists():
             break
     try:
@@ -75,6 +76,26 @@ def replacing(path, check=None):
     finally:  # a folder that refuses the clean-up must not hide the real error
         with suppress(OSError):
             tmp.unlink(missing_ok=True)
+
+
+def _temporary(path: Path, token: str) -> Path:
+    """The temporary name :func:`replacing` writes ``path`` under (hidden, same suffix)."""
+    return path.with_name(f".{path.stem}.{token}.part{path.suffix}")
+
+
+def remove_leftovers(path) -> list[Path]:
+    """Remove the temporary files that writers of ``path`` killed inside :func:`replacing`
+    left behind (a killed process runs no clean-up); the paths removed."""
+    path = Path(os.path.realpath(path))
+    pattern = re.compile(re.escape(_temporary(path, "@").name).replace("@", "[0-9a-f]{16}"))
+    if not path.parent.is_dir():
+        return []
+    found = [p for p in path.parent.glob(f".{path.stem}.*.part{path.suffix}")
+             if pattern.fullmatch(p.name)]
+    for p in found:
+        with suppress(OSError):
+            p.unlink()
+    return found
 
 
 def _check_target(path: Path) -> None:

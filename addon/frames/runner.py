@@ -14,7 +14,6 @@ from __future__ import annotations
 import dataclasses
 import logging
 import os
-import re
 import secrets
 import time
 from pathlib import Path
@@ -103,16 +102,11 @@ def _check(jobs, workers, retries) -> None:
 
 
 def _remove_leftovers(output: str) -> None:
-    """Remove the temporary files (volplot.atomic) that a killed writer left beside
-    ``output`` and its sidecar."""
-    path = Path(output)
-    for name in (path.name, path.name + ".json"):
-        stem, suffix = Path(name).stem, Path(name).suffix
-        pattern = re.compile(rf"\.{re.escape(stem)}\.[0-9a-f]{{16}}\.part{re.escape(suffix)}")
-        if path.parent.is_dir():
-            for leftover in path.parent.glob(f".{stem}.*.part{suffix}"):
-                if pattern.fullmatch(leftover.name):
-                    leftover.unlink(missing_ok=True)
+    """What a killed writer left beside ``output`` and its sidecar (volplot.atomic)."""
+    from ..atomic import remove_leftovers
+
+    for path in (output, output + ".json"):
+        remove_leftovers(path)
 
 
 def _in_process(jobs, pending, retries, report, b) -> None:
@@ -252,9 +246,7 @@ def _record(report, k: int, result: dict) -> None:
 
 
 def _reason(exc, retries: int) -> str:
-    from distributed import KilledWorker
-
-    if isinstance(exc, KilledWorker):
+    if type(exc).__name__ == "KilledWorker":  # distributed's; Dask may not be installed
         return (f"its worker died {retries + 1} times while rendering it (killed, out of "
                 "memory or crashed)")
     tries = f" ({retries + 1} tries)" if retries else ""
