@@ -35,17 +35,10 @@ def series(folder: Path, frames: int, n: int) -> str:
 
 
 def jobs_for(pattern: str, out: Path, size: int):
-    from volplot import animation
-    from volplot.cli import _job, parser
-    from volplot.frames import jobs_from_recipes
-    from volplot.readers import load
+    from volplot.frames import time_series
 
-    args = parser().parse_args(["animate", pattern, "--series", "-o", str(out), "--size",
-                                f"{size}x{size}", "--opacity-from", "70%"])
-    frames = load(pattern)
-    args.clim = animation.series_range(frames)
-    _, recipe = _job(args, out, volume=frames[0])
-    return jobs_from_recipes(animation.series(recipe, frames, out.parent), out)
+    return time_series({"input": pattern, "size": f"{size}x{size}", "opacity_from": "70%"},
+                       out)
 
 
 def _warm() -> None:

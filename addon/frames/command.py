@@ -58,9 +58,9 @@ def render_frames_command(args) -> int:
     return run_jobs(jobs, args, "volplot render-frames")
 
 
-def run_jobs(jobs, args, name: str):
-    """Write the jobs (--write-jobs) or render them; print the summary; the report (None
-    when only written) and the exit status."""
+def run_jobs(jobs, args, name: str) -> int:
+    """Write the jobs (--write-jobs) or render them and print the summary; the exit
+    status."""
     from .jobs import write_jobs
     from .runner import render_frames
 
@@ -76,17 +76,24 @@ def run_jobs(jobs, args, name: str):
     return 1 if report.failed else 0
 
 
-def render_options(args) -> dict:
-    """The `volplot render` options of ``args`` as a job's options dict."""
-    known = vars(_render_defaults())
-    return {k: v for k, v in vars(args).items()
-            if k in known and k not in ("out", "from_", "check", "command", "run")}
+#: `volplot render` arguments that no frame job takes: its output, the remake, the check.
+_NOT_JOB = ("out", "from_", "check", "help")
+#: ... and those a sweep cannot vary either.
+_NOT_SWEPT = (*_NOT_JOB, "input", "tolerance", "allow_changed_input")
 
 
-def _render_defaults():
+def _render_actions() -> dict[str, argparse.Action]:
+    """`volplot render`'s arguments by name."""
     from ..cli import parser
 
-    return parser().parse_args(["render", "placeholder"])
+    sub = next(a for a in parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return {a.dest: a for a in sub.choices["render"]._actions}
+
+
+def render_options(args) -> dict:
+    """The `volplot render` options of ``args`` as a job's options dict."""
+    known = _render_actions()
+    return {k: v for k, v in vars(args).items() if k in known and k not in _NOT_JOB}
 
 
 def _sweep_values(text: str):
@@ -117,12 +124,4 @@ def _sweep_values(text: str):
 
 
 def _render_action(dest: str) -> argparse.Action | None:
-    from ..cli import parser
-
-    top = parser()
-    sub = next(a for a in top._actions if isinstance(a, argparse._SubParsersAction))
-    render = sub.choices["render"]
-    if dest in ("input", "out", "from_", "check", "tolerance", "allow_changed_input"):
-        return None
-    return next((a for a in render._actions if a.dest == dest), None)
-
+    return None if dest in _NOT_SWEPT else _render_actions().get(dest)

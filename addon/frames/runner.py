@@ -16,6 +16,7 @@ import logging
 import os
 import secrets
 import time
+from contextlib import nullcontext
 from pathlib import Path
 
 from .jobs import FrameJob, JobsError
@@ -68,14 +69,15 @@ def render_frames(jobs, workers: int | None = None, scheduler=None, retries: int
     started = time.monotonic()
     for job in jobs:
         _remove_leftovers(job.output)
-    pending = [k for k, job in enumerate(jobs) if not job.done()]
-    report = FramesReport([j.output for j in jobs], [], [k for k in range(len(jobs))
-                                                         if k not in pending], {}, 0.0, 0)
-    from ..progress import bar
+    finished = [job.done() for job in jobs]
+    pending = [k for k, done in enumerate(finished) if not done]
+    report = FramesReport([j.output for j in jobs], [],
+                          [k for k, done in enumerate(finished) if done], {}, 0.0, 0)
+    from ..progress import _Silent, bar
 
     if workers is None and scheduler is None and _in_blender_app():
         workers = 0  # its Python cannot start processes that import bpy (docs/distributed.md)
-    with bar(len(jobs), "frames", unit="frame") if progress else _no_bar() as b:
+    with bar(len(jobs), "frames", unit="frame") if progress else nullcontext(_Silent()) as b:
         b.update(len(report.skipped))
         if pending and workers == 0 and scheduler is None:
             _in_process(jobs, pending, retries, report, b)
@@ -264,14 +266,3 @@ def _running(client, tag: str) -> int:
 def _status(report, running: int) -> str:
     return (f"done {len(report.rendered) + len(report.skipped)}, failed "
             f"{len(report.failed)}, running {running}")
-
-
-class _no_bar:
-    def __enter__(self):
-        from ..progress import _Silent
-
-        return _Silent()
-
-    def __exit__(self, *exc):
-        return False
-
