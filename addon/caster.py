@@ -63,6 +63,8 @@ _MARGIN = 1e-3  # cells: skipped samples keep at least this far inside empty blo
 _PREINT_TABLE = 256  # pre-integration table size per axis
 _PREINT_SUB = 64  # sub-steps per segment when building the table
 _QUAD_BYTES = 2**30  # largest grid stored as corner quads (16 bytes per padded voxel)
+_PAIR_BYTES = 2**32  # largest stored as corner pairs (8 bytes); above, plain float32 (4)
+_BLOCK_CHUNK_BYTES = 32 * 2**20  # padded data per chunk of the skipping grid's set-up
 
 
 def raycast(volume, tf, camera, step=None, background=(0.0, 0.0, 0.0), early_termination=0.99,
@@ -183,24 +185,36 @@ class Raycaster:
         """Per block of padded cells: a lower bound on its Chebyshev distance in blocks to
         the nearest block where σ can be non-zero (0 for those), and the block strides."""
         nb = self._block_counts
-        full = np.full(tuple(nb * _BLOCK + 1), self.background, np.float32)
-        full[1:self.n[0] + 1, 1:self.n[1] + 1, 1:self.n[2] + 1] = data
-        # block b owns cells [bB, bB + B) whose trilinear corners are [bB, bB + B]
-        bmin = bmax = full
-        for axis in range(3):
-            cut = [np.s_[:]] * 3
-            parts = []
-            for o in range(_BLOCK + 1):
-                cut[axis] = np.s_[o:o + nb[axis] * _BLOCK:_BLOCK]
-                parts.append(tuple(cut))
-            bmin = functools.reduce(np.minimum, [bmin[c] for c in parts])
-            bmax = functools.reduce(np.maximum, [bmax[c] for c in parts])
         n = len(sigma)
         scale = (n - 1) / (self.hi - self.lo) if self.hi > self.lo else 0.0
-        j0 = np.clip(np.floor((bmin - self.lo) * scale).astype(np.int64) - 1, 0, n - 1)
-        j1 = np.clip(np.floor((bmax - self.lo) * scale).astype(np.int64) + 2, 0, n - 1)
         nonzero = np.concatenate([[0], np.cumsum(sigma > 0)])
-        near = (nonzero[j1 + 1] - nonzero[j0]) > 0  # then: within `radius` of such a block
+        near = np.empty(tuple(nb), bool)  # σ can be non-zero in the block
+        ny, nz = int(self.n[1]), int(self.n[2])
+        rows = max(1, _BLOCK_CHUNK_BYTES // (4 * _BLOCK * int(nb[1] * _BLOCK + 1)
+                                             * int(nb[2] * _BLOCK + 1)))
+        for b0 in range(0, int(nb[0]), rows):  # x-chunks of blocks: small temporaries
+            b1 = min(b0 + rows, int(nb[0]))
+            # padded corner rows [b0 B, b1 B] are the data's rows from b0 B − 1
+            full = np.full(((b1 - b0) * _BLOCK + 1, *(nb[1:] * _BLOCK + 1)), self.background,
+                           np.float32)
+            d0, d1 = max(b0 * _BLOCK - 1, 0), min(b1 * _BLOCK, int(self.n[0]))
+            if d1 > d0:
+                k0 = d0 - (b0 * _BLOCK - 1)
+                full[k0:k0 + d1 - d0, 1:ny + 1, 1:nz + 1] = data[d0:d1]
+            # block b owns cells [bB, bB + B) whose trilinear corners are [bB, bB + B]
+            bmin = bmax = full
+            for axis, count in enumerate((b1 - b0, nb[1], nb[2])):
+                cut = [np.s_[:]] * 3
+                parts = []
+                for o in range(_BLOCK + 1):
+                    cut[axis] = np.s_[o:o + count * _BLOCK:_BLOCK]
+                    parts.append(tuple(cut))
+                bmin = functools.reduce(np.minimum, [bmin[c] for c in parts])
+                bmax = functools.reduce(np.maximum, [bmax[c] for c in parts])
+            j0 = np.clip(np.floor((bmin - self.lo) * scale).astype(np.int64) - 1, 0, n - 1)
+            j1 = np.clip(np.floor((bmax - self.lo) * scale).astype(np.int64) + 2, 0, n - 1)
+            near[b0:b1] = (nonzero[j1 + 1] - nonzero[j0]) > 0
+        # then: within `radius` of such a block
         reach = np.full(near.shape, 0 if near.any() else 255, np.uint8)
         radius = 0
         while near.any() and not near.all() and radius < 254:
@@ -665,8 +679,9 @@ def _batches(h, w, tile, workers):
 def _corner_grid(data, background=0.0):
     """Grid padded with the background (1 layer low, 2 high) and flattened so that one gather
     fetches several trilinear corners: complex128 quads (v[j, k], v[j, k + 1], v[j + 1, k],
-    v[j + 1, k + 1]) of float32, two gathers per sample, up to ``_QUAD_BYTES``; above that,
-    half the memory as complex64 pairs (v[k], v[k + 1]), four gathers per sample."""
+    v[j + 1, k + 1]) of float32, two gathers per sample, up to ``_QUAD_BYTES``; then half
+    the memory as complex64 pairs (v[k], v[k + 1]), four gathers, up to ``_PAIR_BYTES``;
+    above that (1024³ and up) the padded float32 values themselves, eight gathers."""
     n = np.array(data.shape)
     padded = np.full(tuple(n + 3), background, np.float32)
     padded[1:n[0] + 1, 1:n[1] + 1, 1:n[2] + 1] = data
@@ -678,6 +693,8 @@ def _corner_grid(data, background=0.0):
         for c, off in enumerate((0, 1, sy, sy + 1)):
             quads[:flat.size - off, c] = flat[off:]
         return quads.view(np.complex128).ravel(), strides
+    if 8 * flat.size > _PAIR_BYTES:
+        return flat, strides
     pairs = np.zeros(flat.size, np.complex64)
     pairs.real = flat
     pairs.imag[:-1] = flat[1:]
@@ -693,6 +710,9 @@ def _trilinear(grid, strides, i, frac):
     base += i[2]
     if grid.dtype == np.complex128:  # quads: one gather per x plane
         planes = [grid.take(b, mode="clip").view(np.float32).reshape(-1, 4).T
+                  for b in (base, base + sx)]
+    elif grid.dtype == np.float32:  # plain values: four gathers per x plane
+        planes = [[grid.take(b + o, mode="clip") for o in (0, 1, sy, sy + 1)]
                   for b in (base, base + sx)]
     else:  # pairs: two gathers per x plane
         planes = []
@@ -772,20 +792,19 @@ class _Extinction:
 
 def _label_fields(volume, tf, unit_distance):
     """Label maps as Cycles renders them (volplot.material.labels_spec): extinction
-    S = Σ σ_k·[label = k] and emission E = Σ c_k σ_k·[label = k], both trilinear in the
-    class indicators. Returns (S, the three E channels as pair grids, a TF with σ(s) = s)."""
-    from .material import CLASS_GRID
-
+    S = Σ σ_k·[label = k] and emission E = Σ c_k σ_k·[label = k] over the classes with
+    σ_k > 0, both trilinear in the class indicators (made here from the labels, not read
+    from the grids Cycles reads). Returns (S, the three E channels as pair grids, a TF with
+    σ(s) = s)."""
     data = np.asarray(volume.array())
     total = np.zeros(data.shape, np.float32)
     emission = np.zeros((3,) + data.shape, np.float32)
     for k in np.unique(data):
-        name = CLASS_GRID.format(int(k))
-        if name not in volume.fields:
-            continue
         sigma = float(tf.extinction(np.float64(k), unit_distance))
+        if sigma <= 0:
+            continue
         rgb = np.asarray(tf.evaluate(np.float64(k))[0], np.float32)
-        ind = np.asarray(volume.fields[name], np.float32) * np.float32(sigma)
+        ind = (data == k).astype(np.float32) * np.float32(sigma)
         total += ind
         emission += rgb[:, None, None, None] * ind
     return total, [_corner_grid(e)[0] for e in emission], _Extinction(unit_distance)

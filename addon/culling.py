@@ -34,6 +34,8 @@ _FINE = 16
 #: Volumes with extra fields above this many voxels are not culled (their fields are culled
 #: whole, with a whole mask); the primary grid alone is culled slab by slab at any size.
 MAX_VOXELS = 512**3
+#: Float32 bytes of the x-steps in which the culled voxels are counted (and masked whole).
+STEP_BYTES = 16 * 2**20
 
 
 def hidden_interval(tf, background: float, window=(0.0, 1.0)) -> tuple[float, float] | None:
@@ -134,7 +136,7 @@ class CulledArray:
         return np.concatenate([self._hidden(i0, i1) for i0, i1 in self._steps()])
 
     def _steps(self):
-        step = max(1, (16 * 2**20) // max(1, self.shape[1] * self.shape[2] * 4))
+        step = max(1, STEP_BYTES // max(1, self.shape[1] * self.shape[2] * 4))
         return ((i0, min(i0 + step, self.shape[0])) for i0 in range(0, self.shape[0], step))
 
     def _hidden(self, i0: int, i1: int) -> np.ndarray:

@@ -43,10 +43,11 @@ def sample_values(volume) -> np.ndarray:
     return np.concatenate(parts)
 
 
-def summarize(volume) -> dict:
+def summarize(volume, values=None) -> dict:
     """min/max of the whole grid, the background value, and percentiles, histogram counts
-    (:data:`BINS` bins over [min, max]) and label classes of the non-background values."""
-    values = sample_values(volume)
+    (:data:`BINS` bins over [min, max]) and label classes of the non-background values
+    (``values``: the volume's sample_values, when the caller has them already)."""
+    values = sample_values(volume) if values is None else values
     values = values[np.isfinite(values)]
     if values.size == 0:
         raise VolplotError(f"{volume.name!r} has no finite values to plot")

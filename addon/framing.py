@@ -65,8 +65,6 @@ def visible_bounds(volume: Volume, tf: TransferFunction | None = None, clip_plan
     cells = tuple(-(-shape // block))
     lo = np.full((3, *cells), np.iinfo(np.int64).max)
     hi = np.full((3, *cells), -1)
-    yz = [np.arange(cells[a] * block[a]) for a in (1, 2)]
-    big = np.iinfo(np.int64).max
     ud = float(tf.unit_distance or volume.default_unit_distance)
     diagonal = float(np.linalg.norm((shape - 1) * spacing)) or ud
     threshold = -np.expm1(np.log1p(-VISIBLE) * ud / diagonal)  # α per unit distance
@@ -76,19 +74,7 @@ def visible_bounds(volume: Volume, tf: TransferFunction | None = None, clip_plan
         if clip_planes or clip_box is not None:
             xs = origin[0] + (i0 + np.arange(len(slab))) * spacing[0]
             seen &= _kept(np.meshgrid(xs, ys, zs, indexing="ij"), clip_planes, clip_box)
-        for ix in np.flatnonzero(seen.any(axis=(1, 2))):
-            plane = np.zeros((len(yz[0]), len(yz[1])), bool)
-            plane[:shape[1], :shape[2]] = seen[ix]
-            bx = (i0 + ix) // block[0]
-            for a, index in ((1, yz[0][:, None]), (2, yz[1][None, :])):
-                blocks = (cells[1], block[1], cells[2], block[2])
-                lo[a, bx] = np.minimum(lo[a, bx], np.where(plane, index, big).reshape(
-                    blocks).min(axis=(1, 3)))
-                hi[a, bx] = np.maximum(hi[a, bx], np.where(plane, index, -1).reshape(
-                    blocks).max(axis=(1, 3)))
-            shown = plane.reshape(blocks).any(axis=(1, 3))
-            lo[0, bx] = np.where(shown, np.minimum(lo[0, bx], i0 + ix), lo[0, bx])
-            hi[0, bx] = np.where(shown, np.maximum(hi[0, bx], i0 + ix), hi[0, bx])
+        _add_slab_extents(lo, hi, i0, seen, block, cells)
     occupied = hi[0] >= 0
     if not occupied.any() or (occupied.all() and (lo.min(axis=(1, 2, 3)) == 0).all()
                               and (hi.max(axis=(1, 2, 3)) == shape - 1).all()):
@@ -98,6 +84,34 @@ def visible_bounds(volume: Volume, tf: TransferFunction | None = None, clip_plan
     points = np.concatenate([np.where(np.array(corner, bool), b, a)
                              for corner in np.ndindex(2, 2, 2)])
     return np.stack([points.min(axis=0), points.max(axis=0)]), points
+
+
+def _add_slab_extents(lo, hi, i0: int, seen: np.ndarray, block, cells) -> None:
+    """Widen each block's tight index box (``lo``/``hi``: [axis, block x, y, z]) to the shown
+    voxels of the x-slab ``seen`` that starts at x = ``i0``."""
+    n, ny, nz = seen.shape
+    bx, by, bz = (int(b) for b in block)
+    cy, cz = cells[1], cells[2]
+    padded = np.zeros((n, cy * by, cz * bz), bool)
+    padded[:, :ny, :nz] = seen
+    cube = padded.reshape(n, cy, by, cz, bz)
+    along_y = cube.any(axis=4)  # [x, cell y, y in cell, cell z]
+    along_z = cube.any(axis=2)  # [x, cell y, cell z, z in cell]
+    shown = along_y.any(axis=2)  # [x, cell y, cell z]
+    x = i0 + np.arange(n)
+    cy0 = np.arange(cy)[:, None] * by
+    cz0 = np.arange(cz)[None, :] * bz
+    big = np.iinfo(np.int64).max
+    firsts = (x[:, None, None], cy0 + along_y.argmax(axis=2), cz0 + along_z.argmax(axis=3))
+    lasts = (x[:, None, None], cy0 + by - 1 - along_y[:, :, ::-1].argmax(axis=2),
+             cz0 + bz - 1 - along_z[..., ::-1].argmax(axis=3))
+    starts = np.flatnonzero(np.diff(x // bx, prepend=-1))  # first plane of each x block
+    rows = x[starts] // bx
+    for axis in range(3):
+        first = np.where(shown, firsts[axis], big)
+        last = np.where(shown, lasts[axis], -1)
+        lo[axis, rows] = np.minimum(lo[axis, rows], np.minimum.reduceat(first, starts, axis=0))
+        hi[axis, rows] = np.maximum(hi[axis, rows], np.maximum.reduceat(last, starts, axis=0))
 
 
 def _kept(xyz, clip_planes, clip_box) -> np.ndarray:

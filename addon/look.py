@@ -38,13 +38,16 @@ THICKNESS_DIVISOR = 4.0
 
 
 def default_transfer_function(volume, cmap="viridis", vmin=None, vmax=None,
-                              opacity_from=None, **fields):
-    """The TransferFunction of the default look (module docstring) for ``volume``."""
+                              opacity_from=None, values=None, **fields):
+    """The TransferFunction of the default look (module docstring) for ``volume``; a
+    range or threshold left out is taken from ``values``, a bounded sample of its values
+    read slab by slab (data_summary.sample_values, taken here when not given)."""
+    from .data_summary import sample_values
     from .transfer import TransferFunction
 
-    tf = TransferFunction.from_colormap(cmap, vmin=vmin, vmax=vmax, opacity=OPACITY,
-                                        opacity_from=opacity_from, data=volume.array(),
-                                        **fields)
+    tf = TransferFunction.from_colormap(
+        cmap, vmin=vmin, vmax=vmax, opacity=OPACITY, opacity_from=opacity_from,
+        data=sample_values(volume) if values is None else values, **fields)
     return tf.replace(unit_distance=visible_thickness(volume, tf) / THICKNESS_DIVISOR)
 
 

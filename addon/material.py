@@ -64,10 +64,53 @@ def _scale_nodes(tf) -> tuple[list, list, tuple]:
     return [], [], ("attribute", "Fac")
 
 
+def colour_ramp_name(piece: int) -> str:
+    """The node name (without the ``volplot.`` prefix) of chained colour ramp ``piece``."""
+    return "color_ramp" if piece == 0 else f"color_ramp.{piece}"
+
+
+def _colour_chain(colour_t, ramps: int) -> tuple[list, list, tuple]:
+    """Nodes of ``ramps`` chained colour ramps on the input ``colour_t``: ramp p reads its
+    part [b_p, b_p+1] of the input through a clamped Map Range (``color.piece{p}``, filled
+    by scene.build_material), and a Mix takes ramp p's colour where the input exceeds b_p.
+    Returns (nodes, links, colour output)."""
+    if ramps == 1:
+        return [dict(name="color_ramp", type="ShaderNodeValToRGB", label="Colour c(t)",
+                     loc=(-400, 150), frame="classify")], [(*colour_t, "color_ramp", 0)], (
+            "color_ramp", "Color")
+    nodes, links, out = [], [], None
+    for p in range(ramps):
+        y = 150 + 260 * p
+        ramp, part = colour_ramp_name(p), f"color.piece{p}"
+        nodes += [
+            dict(name=part, type="ShaderNodeMapRange", label=f"Colour ramp {p + 1}'s part → 0…1",
+                 loc=(-600, y + 450), frame="classify", inputs={3: 0.0, 4: 1.0},
+                 props={"clamp": True, "interpolation_type": "LINEAR", "data_type": "FLOAT"}),
+            dict(name=ramp, type="ShaderNodeValToRGB", label=f"Colour c(t), ramp {p + 1}",
+                 loc=(-400, y + 450), frame="classify"),
+        ]
+        links += [(*colour_t, part, 0), (part, 0, ramp, 0)]
+        if p == 0:
+            out = (ramp, "Color")
+            continue
+        nodes += [_math(f"{part}.on", "GREATER_THAN", f"past ramp {p + 1}'s start",
+                        (-250, y + 350), "classify"),
+                  dict(name=f"{part}.mix", type="ShaderNodeMix", label=f"ramp {p + 1} from there",
+                       loc=(-100, y + 450), frame="classify",
+                       props={"data_type": "RGBA", "blend_type": "MIX", "clamp_factor": True})]
+        # Mix (RGBA) sockets: 0 factor, 6 A, 7 B; output 2 the colour
+        links += [(*colour_t, f"{part}.on", 0), (f"{part}.on", 0, f"{part}.mix", 0),
+                  (*out, f"{part}.mix", 6), (ramp, "Color", f"{part}.mix", 7)]
+        out = (f"{part}.mix", 2)
+    return nodes, links, out
+
+
 def material_spec(tf, grid: str, unit_distance: float, clip_planes=(), clip_box=None,
-                  domain_box=None, mode: str = "emission") -> tuple[list, list]:
+                  domain_box=None, mode: str = "emission", colour_ramps: int = 1
+                  ) -> tuple[list, list]:
     """The material as ``(nodes, links)``. Each node: name, type, label, loc, frame,
-    inputs {socket: value}, props {attr: value}; each link: (node, output, node, input)."""
+    inputs {socket: value}, props {attr: value}; each link: (node, output, node, input).
+    ``colour_ramps`` > 1 chains that many colour ramps (RampSpec.color_breaks)."""
     if mode not in MODES:
         raise SceneError(f"material mode {mode!r} is not one of {MODES}")
     if not unit_distance > 0 or not np.isfinite(unit_distance):
@@ -82,8 +125,6 @@ def material_spec(tf, grid: str, unit_distance: float, clip_planes=(), clip_box=
              label=f"Data range {tf.vmin:g}…{tf.vmax:g} → 0…1", loc=(-600, 0),
              frame="classify", inputs={1: f0, 2: f1, 3: 0.0, 4: 1.0},
              props={"clamp": True, "interpolation_type": "LINEAR", "data_type": "FLOAT"}),
-        dict(name="color_ramp", type="ShaderNodeValToRGB", label="Colour c(t)",
-             loc=(-400, 150), frame="classify"),
         dict(name="opacity_ramp", type="ShaderNodeValToRGB", label="Opacity α(t)",
              loc=(-400, -150), frame="classify"),
         _math("alpha_max", "MINIMUM", "α ≤ 1 − 1e-6", (-100, -150), "extinction",
@@ -110,11 +151,13 @@ def material_spec(tf, grid: str, unit_distance: float, clip_planes=(), clip_box=
         ]
         links.append(("color.attribute", "Fac", "color.normalize", 0))
         colour_t = ("color.normalize", 0)
+    chain_nodes, chain_links, colour = _colour_chain(colour_t, colour_ramps)
+    nodes += chain_nodes
+    links += chain_links
     links += [
         (*value, "normalize", 0),
-        (*colour_t, "color_ramp", 0),
         ("normalize", 0, "opacity_ramp", 0),
-        ("color_ramp", "Color", light, "Color"),
+        (*colour, light, "Color"),
         ("absorption", 0, "add", 0),
         (light, 0, "add", 1),
         ("add", 0, "output", "Volume"),
@@ -175,7 +218,7 @@ def material_spec(tf, grid: str, unit_distance: float, clip_planes=(), clip_box=
     links.append((*sigma_out, "absorption", "Density"))
     links.append((*sigma_out, light, "Strength" if mode == "emission" else "Density"))
     if mode == "lit":
-        links.append(("color_ramp", "Color", "absorption", "Color"))
+        links.append((*colour, "absorption", "Color"))
     return nodes, links
 
 
@@ -255,16 +298,30 @@ FRAMES = {
 }
 
 
-#: Grid name of the indicator of label class ``k`` (1 inside the class, 0 elsewhere).
-CLASS_GRID = "class_{}"
+#: Classes per indicator grid: three share one vector grid (a component each), so Cycles
+#: makes one lookup per three classes (docs/benchmarks.md, "Label maps").
+CLASSES_PER_GRID = 3
+
+
+def class_grids(classes) -> list[tuple[str, tuple[int, ...]]]:
+    """The indicator grids of label classes ``classes`` (in that order): ``(name, ks)``
+    per grid, component c of grid ``name`` being 1 inside class ``ks[c]``, 0 elsewhere.
+
+    >>> class_grids([1, 2, 5, 7])
+    [('classes_1_2_5', (1, 2, 5)), ('classes_7', (7,))]
+    """
+    ks = [int(k) for k in classes]
+    return [("classes_" + "_".join(str(k) for k in ks[i:i + CLASSES_PER_GRID]),
+             tuple(ks[i:i + CLASSES_PER_GRID])) for i in range(0, len(ks), CLASSES_PER_GRID)]
 
 
 def labels_spec(classes, unit_distance: float, clip_planes=(), clip_box=None
                 ) -> tuple[list, list]:
     """A label map as data: each visible class ``(value, rgb_linear, alpha)`` reads its own
-    indicator grid, so the trilinear fall-off between two classes never passes through the
-    colours of the classes numbered in between. Per class k: extinction σ_k·[label = k]
-    with σ_k = −ln(1 − α_k)/d and emission c_k·σ_k·[label = k]; the absorption is their sum.
+    indicator (a component of a vector grid, class_grids), so the trilinear fall-off between
+    two classes never passes through the colours of the classes numbered in between. Per
+    class k: extinction σ_k·[label = k] with σ_k = −ln(1 − α_k)/d and emission
+    c_k·σ_k·[label = k]; the absorption is their sum.
     """
     if not unit_distance > 0 or not np.isfinite(unit_distance):
         raise SceneError(f"unit distance must be positive, got {unit_distance}")
@@ -283,15 +340,24 @@ def labels_spec(classes, unit_distance: float, clip_planes=(), clip_box=None
         mask_nodes, mask_links, mask = clips
         nodes += mask_nodes
         links += mask_links
+    component = {}
+    for j, (grid, ks) in enumerate(class_grids(value for value, _, _ in classes)):
+        y = 200 - 660 * j
+        nodes += [
+            dict(name=f"classes.{j}.attribute", type="ShaderNodeAttribute",
+                 label=f"Grid '{grid}'", loc=(-1300, y), frame="sample",
+                 props={"attribute_type": "GEOMETRY", "attribute_name": grid}),
+            dict(name=f"classes.{j}.split", type="ShaderNodeSeparateXYZ",
+                 label=f"[label = {', '.join(map(str, ks))}]", loc=(-1100, y), frame="sample"),
+        ]
+        links.append((f"classes.{j}.attribute", "Vector", f"classes.{j}.split", 0))
+        component.update({k: (f"classes.{j}.split", c) for c, k in enumerate(ks)})
     shader, total = ("absorption", 0), None
     for i, (value, rgb, alpha) in enumerate(classes):
         k, y = int(value), 200 - 220 * i
         sigma = -math.log1p(-min(float(alpha), ALPHA_MAX)) / unit_distance
         name = f"class.{k}"
         nodes += [
-            dict(name=f"{name}.attribute", type="ShaderNodeAttribute",
-                 label=f"Grid '{CLASS_GRID.format(k)}'", loc=(-1100, y), frame="sample",
-                 props={"attribute_type": "GEOMETRY", "attribute_name": CLASS_GRID.format(k)}),
             # min(·, 1) changes nothing on an indicator but keeps the lookup deterministic
             _math(f"{name}.indicator", "MINIMUM", f"[label = {k}]", (-900, y), "classify",
                   **{"1": 1.0}),
@@ -303,7 +369,7 @@ def labels_spec(classes, unit_distance: float, clip_planes=(), clip_box=None
             dict(name=f"{name}.add", type="ShaderNodeAddShader", label=f"+ class {k}",
                  loc=(700, y), frame="medium"),
         ]
-        links += [(f"{name}.attribute", "Fac", f"{name}.indicator", 0),
+        links += [(*component[k], f"{name}.indicator", 0),
                   (f"{name}.indicator", 0, f"{name}.sigma", 0)]
         out = (f"{name}.sigma", 0)
         if clips:

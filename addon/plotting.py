@@ -31,9 +31,9 @@ from .scene import (
     camera_frame,
     check_clip_box,
     check_clip_planes,
+    cycles_transfer,
     grid_path,
     new_scene,
-    ramp_window,
     read_camera,
     read_clips,
     read_material,
@@ -187,7 +187,7 @@ class Plot:
         from .pixel_filter import filter_offsets
 
         material = self.object.data.materials[0]
-        tf = read_material(material)[0].tabulated(window=ramp_window(material))
+        tf = cycles_transfer(material)
         camera = camera or read_camera(self.scene)
         setup = {k: options.pop(k) for k in _CASTER_SETUP if k in options}
         offsets = [(0.0, 0.0, 1.0)]
@@ -388,16 +388,17 @@ def _transfer_function(volume: Volume, cmap, opacity, opacity_from, clim,
         return cmap
     if volume.is_labels and opacity is None and clim is None:
         return label_maps.label_transfer_function(volume, None if cmap == "viridis" else cmap)
-    from .data_summary import robust_range, summarize, threshold
+    from .data_summary import robust_range, sample_values, summarize, threshold
 
     # percentiles of the non-background voxels (the brain, not the empty box around it),
     # as the UI's panel takes them
-    summary = summarize(volume)
+    values = sample_values(volume)  # a bounded sample, read slab by slab
+    summary = summarize(volume, values)
     opacity_from = threshold(volume, opacity_from, summary)
     vmin, vmax = clim if clim is not None else robust_range(summary)
     if opacity is None:  # the default look (volplot.look)
-        tf = default_transfer_function(volume, cmap, vmin, vmax, opacity_from)
+        tf = default_transfer_function(volume, cmap, vmin, vmax, opacity_from, values)
         return tf.replace(unit_distance=unit_distance) if unit_distance else tf
     return TransferFunction.from_colormap(cmap, vmin=vmin, vmax=vmax, opacity=opacity,
-                                          opacity_from=opacity_from,
-                                          data=volume.array(), unit_distance=unit_distance)
+                                          opacity_from=opacity_from, data=values,
+                                          unit_distance=unit_distance)

@@ -26,6 +26,10 @@ import numpy as np
 from .errors import TransferFunctionError
 
 MAX_STOPS = 32  # Blender's Color Ramp limit
+#: Colour ramps a material chains at most (each MAX_STOPS, sharing their end stops) when
+#: one cannot hold a colormap within 1/255 as Cycles tabulates it (rainbows, cyclic maps,
+#: steep segments; of the 325 bundled maps 42 need 2–5; each ramp costs shading time).
+MAX_COLOUR_RAMPS = 8
 #: Cycles bakes every Color Ramp into this many evenly spaced samples (t = i/256: its
 #: RAMP_TABLE_SIZE 256, plus one) and interpolates them linearly. Measured on the bpy 4.2.23
 #: and 5.0.1 wheels (tests/bpy/test_fidelity.py: a kink between two samples): 256 samples
@@ -86,6 +90,15 @@ def table_window(onset: float | None) -> tuple[float, float]:
         return 0.0, 1.0
     k = np.ceil(onset * cells - 1e-9)
     return float((k / cells - onset) / (1.0 - onset)), 1.0
+
+
+def table_inputs(splits=(), n: int = CYCLES_RAMP_TABLE) -> np.ndarray:
+    """The ramp inputs at which Cycles samples a colour (or opacity) ramp, or chained ramps
+    meeting at ``splits``: ``n`` evenly spaced samples over each ramp's part of [0, 1]
+    (the shared ends once)."""
+    ends = [0.0, *(float(b) for b in splits), 1.0]
+    return np.concatenate([np.linspace(a, b, int(n))[k > 0:]
+                           for k, (a, b) in enumerate(zip(ends, ends[1:]))])
 
 
 def on_window(t, window):
@@ -215,7 +228,10 @@ def _values(x, v, metric, slope, idx):
         matrix[:, rows[1:], rows[:-1]] = off
         matrix[:, rows, rows] += 1e-12  # keeps stops with no samples between them solvable
         rhs = sums(bins_l, g * left * v) + sums(bins_r, g * right * v)
-        stops = np.clip(np.linalg.solve(matrix, rhs[..., None])[..., 0].T, lo, hi)
+        try:
+            stops = np.clip(np.linalg.solve(matrix, rhs[..., None])[..., 0].T, lo, hi)
+        except np.linalg.LinAlgError:  # weights collapsed onto a jump's two stops: stop here
+            break
         approx = at_samples(stops)
         err = np.abs(metric(approx) - target).max()
         if err < best_err:

@@ -20,7 +20,7 @@ import numpy as np
 
 from . import compat, culling
 from .errors import SceneError
-from .material import FRAMES, GRADIENT_GRID, labels_spec, material_spec
+from .material import FRAMES, GRADIENT_GRID, colour_ramp_name, labels_spec, material_spec
 from .ramp_fit import off_window, on_window
 from .render_settings import RenderSettings, preset
 from .vdb import write_vdb
@@ -51,9 +51,9 @@ def content_hash(volume: Volume) -> str:
                          volume.background, volume.units, sorted(volume.fields),
                          __version__]).encode())
     for _, block in volume.slabs():
-        h.update(block.tobytes())
+        h.update(memoryview(block).cast("B"))  # slabs are C-contiguous: hashed without a copy
     for name in sorted(volume.fields):
-        h.update(np.ascontiguousarray(volume.fields[name]).tobytes())
+        h.update(memoryview(np.ascontiguousarray(volume.fields[name])).cast("B"))
     return h.hexdigest()
 
 
@@ -117,7 +117,8 @@ def _as_blender_reads(volume: Volume) -> Volume:
         np.pad(volume.array(), 1, constant_values=volume.data.dtype.type(volume.background)),
         volume.spacing, tuple(np.asarray(volume.origin) - spacing), volume.name, volume.units,
         volume.value_range, dict(volume.provenance),
-        {k: np.pad(v, 1) for k, v in volume.fields.items()}, background=0.0)
+        {k: np.pad(v, [(1, 1)] * 3 + [(0, 0)] * (v.ndim - 3)) for k, v in volume.fields.items()},
+        background=0.0)
 
 
 # ------------------------------------------------------------------ node trees
@@ -165,6 +166,69 @@ def _fill_ramp(node, positions, values, interpolation: str) -> None:
         el.color = (*v[:3], 1.0) if v.size >= 3 else (1.0, 1.0, 1.0, float(v[0]))
 
 
+def _fill_colour_ramps(nodes, positions, colors, breaks, interpolation: str) -> None:
+    """Fill the colour ramp, or the chained ones: ramp p holds the stops from break p − 1
+    to break p (inclusive) on its part [b_p, b_p+1] of the input, rescaled to 0…1."""
+    if not breaks:
+        _fill_ramp(nodes["volplot.color_ramp"], positions, colors, interpolation)
+        return
+    cuts = [0, *breaks, len(positions) - 1]
+    ends = [0.0, *(float(positions[k]) for k in breaks), 1.0]
+    for p, (k0, k1) in enumerate(zip(cuts, cuts[1:])):
+        b0, b1 = ends[p], ends[p + 1]
+        part = nodes[f"volplot.color.piece{p}"]
+        part.inputs[1].default_value, part.inputs[2].default_value = b0, b1
+        if p:
+            nodes[f"volplot.color.piece{p}.on"].inputs[1].default_value = b0
+        pos = np.clip((np.asarray(positions[k0:k1 + 1]) - b0) / (b1 - b0), 0.0, 1.0)
+        _fill_ramp(nodes[f"volplot.{colour_ramp_name(p)}"], pos, colors[k0:k1 + 1],
+                   interpolation)
+
+
+def cycles_transfer(material):
+    """The transfer function of a volplot material as Cycles evaluates it: read back and
+    tabulated as Cycles bakes its ramps (window and chained colour ramps included)."""
+    return read_material(material)[0].tabulated(window=ramp_window(material),
+                                                color_splits=colour_splits(material))
+
+
+def colour_splits(material) -> tuple:
+    """Where on the ramps' input a volplot material's chained colour ramps meet (() for
+    one ramp): TransferFunction.tabulated's ``color_splits``."""
+    nodes = material.node_tree.nodes
+    out, p = [], 1
+    while f"volplot.color.piece{p}" in nodes:
+        out.append(float(nodes[f"volplot.color.piece{p}"].inputs[1].default_value))
+        p += 1
+    return tuple(out)
+
+
+def _read_colour(nodes):
+    """(positions over the ramps' input, linear colours, interpolation) of a volplot
+    material's colour ramp, or of its chained ramps joined in order: each ramp's stops
+    placed on its part of the input, held out to the part's ends as a ramp holds its end
+    stops, a stop two neighbouring ramps share taken once."""
+    if "volplot.color.piece1" not in nodes:
+        return _read_ramp(nodes["volplot.color_ramp"], 3)
+    positions, colors, p = [], [], 0
+    while f"volplot.color.piece{p}" in nodes:
+        part = nodes[f"volplot.color.piece{p}"]
+        b0, b1 = (float(part.inputs[k].default_value) for k in (1, 2))
+        pos, col, interp = _read_ramp(nodes[f"volplot.{colour_ramp_name(p)}"], 3)
+        u = list(b0 + pos * (b1 - b0))
+        col = list(col)
+        if pos[0] > 0:
+            u, col = [b0, *u], [col[0], *col]
+        if pos[-1] < 1:
+            u, col = [*u, b1], [*col, col[-1]]
+        for ui, c in zip(u, col):
+            if not (positions and positions[-1] == ui and np.array_equal(colors[-1], c)):
+                positions.append(ui)
+                colors.append(np.asarray(c, float))
+        p += 1
+    return np.array(positions), np.array(colors), interp
+
+
 def ramp_window(material) -> tuple[float, float]:
     """Where the data range lies on the input of a volplot material's ramps (the data
     Map Range's output range; RampSpec.window). A label map's material has none: (0, 1)."""
@@ -203,17 +267,17 @@ def build_material(tf, grid: str, unit_distance: float, material=None, clip_plan
         mat[PROP_KEY] = json.dumps({"version": __version__, "grid": grid,
                                     "hidden_classes": [c[0] for c in classes if c[2] <= 0]})
         return mat
-    nodes, links = material_spec(tf, grid, unit_distance, clip_planes, clip_box, domain_box,
-                                 mode)
-    build_tree(mat.node_tree, nodes, links)
     spec = tf.to_ramps(MAX_STOPS, voxel_depth=(voxel or unit_distance) / unit_distance)
+    nodes, links = material_spec(tf, grid, unit_distance, clip_planes, clip_box, domain_box,
+                                 mode, colour_ramps=len(spec.color_breaks) + 1)
+    build_tree(mat.node_tree, nodes, links)
     t = mat.node_tree.nodes
     u0, u1 = spec.window
     t["volplot.normalize"].inputs[3].default_value = u0
     t["volplot.normalize"].inputs[4].default_value = u1
     colour_window = (0.0, 1.0) if tf.color_field else spec.window
-    _fill_ramp(t["volplot.color_ramp"], on_window(spec.color_positions, colour_window),
-               spec.colors_linear, spec.interpolation)
+    _fill_colour_ramps(t, on_window(spec.color_positions, colour_window), spec.colors_linear,
+                       spec.color_breaks, spec.interpolation)
     _fill_ramp(t["volplot.opacity_ramp"], on_window(spec.opacity_positions, spec.window),
                spec.opacity_values, spec.interpolation)
     if tf.gradient_ramp is not None:
@@ -257,7 +321,7 @@ def read_material(material):
     if not 0.0 <= u0 < u1 <= 1.0:
         raise SceneError(f"material {material.name!r}: its data Map Range maps onto "
                          f"{u0:g}…{u1:g}; the ramps' input range is 0…1 (To Min < To Max)")
-    cpos, colors, interp = _read_ramp(t["volplot.color_ramp"], 3)
+    cpos, colors, interp = _read_colour(t)
     opos, alphas, _ = _read_ramp(t["volplot.opacity_ramp"], 1)
     if (u0, u1) != (0.0, 1.0):
         opos, alphas = off_window(opos, alphas, (u0, u1))
@@ -315,16 +379,16 @@ def _read_labels(t, hidden):
     from .transfer import TransferFunction
 
     ud = t["volplot.unit_distance"].outputs[0].default_value
-    values, colors, alphas, grid = [], [], [], None
+    values, colors, alphas = [], [], []
+    grid = next((n.attribute_name for n in t if n.name.endswith(".attribute")), None)
     for node in t:
-        if node.name.startswith("volplot.class.") and node.name.endswith(".attribute"):
+        if node.name.startswith("volplot.class.") and node.name.endswith(".indicator"):
             k = int(node.name.split(".")[2])
             sigma = t[f"volplot.class.{k}.sigma"].inputs[1].default_value
             rgb = tuple(t[f"volplot.class.{k}.emission"].inputs["Color"].default_value)[:3]
             values.append(k)
             colors.append(np.clip(linear_to_srgb(np.asarray(rgb, float)), 0, 1))
             alphas.append(-np.expm1(-sigma * ud))
-            grid = grid or node.attribute_name
     for k in hidden:
         values.append(k)
         colors.append(np.zeros(3))

@@ -39,10 +39,13 @@ from .errors import TransferFunctionError
 from .file_checks import check_json
 from .ramp_fit import (
     CYCLES_RAMP_TABLE,
+    MAX_COLOUR_RAMPS,
     MAX_STOPS,
     fit_ramp,
     interpolate,
     off_window,
+    on_window,
+    table_inputs,
     table_window,
 )
 
@@ -53,6 +56,9 @@ OUTSIDE = ("clamp", "transparent")
 INTERPOLATIONS = ("linear", "constant")
 #: Linear-RGB tolerances a colour fit tries, tightest first (TransferFunction._fit_colour).
 COLOUR_LINEAR_TOLERANCES = (2.5e-4, 5e-4, 1e-3, 2e-3)
+#: A colour fit chains more ramps before it settles for a looser tolerance than this: about
+#: what keeps a smooth scene's image within 1e-4 RMSE of the user's TF.
+COLOUR_IMAGE_TOLERANCE = 1e-3
 ALPHA_MAX = 1.0 - 1e-6  # α is clipped here before −ln(1 − α): σ stays finite (≈ 13.8 / unit)
 
 
@@ -65,7 +71,9 @@ class RampSpec:
     the same in linear RGB, ``opacity_error`` in opacity; ``interpolation`` is the ramp's
     ('LINEAR' or 'CONSTANT'). ``window`` is the part of the ramps' input range that t ∈
     [0, 1] maps onto (``ramp_fit.table_window``): a ramp stop at t lies at
-    ``window[0] + t · (window[1] − window[0])``.
+    ``window[0] + t · (window[1] − window[0])``. ``color_breaks`` are the indices of the
+    colour stops where a further chained Color Ramp takes over (each ramp holds at most
+    MAX_STOPS stops and shares its end stop with the next; empty: one ramp).
     """
 
     color_positions: np.ndarray
@@ -77,6 +85,43 @@ class RampSpec:
     interpolation: str = "LINEAR"
     color_error_linear: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
     window: tuple = (0.0, 1.0)
+    color_breaks: tuple = ()
+
+
+def _breaks(stops: int, max_stops: int) -> tuple:
+    """RampSpec.color_breaks of ``stops`` colour stops on ramps of ``max_stops``: every
+    ramp but the last full, each starting on the previous one's last stop."""
+    return tuple(range(max_stops - 1, stops - 1, max_stops - 1))
+
+
+def _table_breaks(t, rgb, pos, val, breaks, window) -> tuple:
+    """Breaks (RampSpec.color_breaks) that also keep Cycles' tables of the colour ramps
+    within 1/255 in sRGB of the TF's colour (stops ``t``, ``rgb``): while a table misses
+    and fewer than MAX_COLOUR_RAMPS ramps are chained, the stop nearest to where it misses
+    most becomes a meeting point of two ramps. A kink there is then a table sample of both
+    (exact); elsewhere Cycles' 257 samples per ramp cut it, which smears a steep segment,
+    such as a colormap's sea-level jump, over a table cell."""
+    x = np.linspace(0.0, 1.0, 16 * (CYCLES_RAMP_TABLE - 1) + 1)
+    target = linear_to_srgb(interpolate(t, rgb, x))
+    u, xu = on_window(pos, window), on_window(x, window)
+    breaks = tuple(breaks)
+    while len(breaks) + 1 < MAX_COLOUR_RAMPS:
+        inputs = table_inputs(u[list(breaks)], CYCLES_RAMP_TABLE)
+        table = interpolate(inputs, interpolate(u, val, inputs), xu)
+        err = np.abs(linear_to_srgb(table) - target).max(axis=1)
+        seg = np.clip(np.searchsorted(pos, x, side="right") - 1, 0, len(pos) - 2)
+        nearest = np.where(x - pos[seg] <= pos[seg + 1] - x, seg, seg + 1)
+        cut = np.zeros(len(pos), bool)
+        cut[[0, *breaks, len(pos) - 1]] = True
+        err[cut[nearest]] = 0.0  # next to a stop where ramps meet: that kink is exact
+        if err.max() <= 1 / 255:
+            break
+        new = tuple(sorted({*breaks, int(nearest[err.argmax()])}))
+        cuts = [0, *new, len(pos) - 1]
+        if any(pos[a] == pos[b] for a, b in zip(cuts, cuts[1:])):
+            break
+        breaks = new
+    return breaks
 
 
 def _array(value, name, ndim):
@@ -381,11 +426,13 @@ class TransferFunction:
 
     # -- Blender's Color Ramp ------------------------------------------------------------
 
-    def tabulated(self, n=CYCLES_RAMP_TABLE, window=(0.0, 1.0)):
+    def tabulated(self, n=CYCLES_RAMP_TABLE, window=(0.0, 1.0), color_splits=()):
         """This TF as Cycles evaluates it: sampled at ``n`` evenly spaced points of the ramps'
         input and interpolated linearly between them (Cycles bakes each Color Ramp into 257
         samples). ``window`` is where t ∈ [0, 1] lies on that input (RampSpec.window);
         samples outside it hold the end values, as a Color Ramp does past its stops.
+        ``color_splits``: where on that input chained colour ramps meet (each is sampled
+        evenly over its own part; scene.colour_splits reads them from a material).
 
         >>> tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1)
         >>> len(tf.tabulated().color_positions)
@@ -395,7 +442,7 @@ class TransferFunction:
             return self
         t, alpha = self._table(window, lambda tt: self._evaluate_t(tt)[1], n)
         tc, rgb = self._table((0.0, 1.0) if self.color_field else window,
-                              lambda tt: self._evaluate_t(tt)[0], n)
+                              lambda tt: self._evaluate_t(tt)[0], n, color_splits)
         gradient = self.gradient_ramp
         if gradient is not None:
             g = np.linspace(gradient[0][0], gradient[0][-1], int(n))
@@ -406,12 +453,13 @@ class TransferFunction:
                             gradient_ramp=gradient)
 
     @staticmethod
-    def _table(window, curve, n):
+    def _table(window, curve, n, splits=()):
         """(t, values): Cycles' table of ``curve`` (a function of t) as stops on t ∈ [0, 1]:
         the samples inside the window, plus its two ends, where the (clamped) input reads
-        the blend of the samples around them."""
+        the blend of the samples around them. With ``splits`` (ramp inputs where chained
+        ramps meet) each ramp's part of the input has ``n`` samples of its own."""
         u0, u1 = (float(w) for w in window)
-        u = np.linspace(0.0, 1.0, int(n))
+        u = table_inputs(splits, n)
         return off_window(u, curve(np.clip((u - u0) / (u1 - u0), 0.0, 1.0)), window)
 
     def to_ramps(self, max_stops=MAX_STOPS, voxel_depth=1.0):
@@ -436,8 +484,12 @@ class TransferFunction:
                 f"a constant ramp holds at most {max_stops} stops; this one needs "
                 f"{max(len(ct), len(ot))} (fewer classes, or merge some)"
             )
-        pc, vc = self._fit_colour(ct, cv, max_stops)
+        pc, vc, breaks = self._fit_colour(ct, cv, max_stops)
         po, vo, onset = self._fit_opacity(ot, ov, max_stops, voxel_depth)
+        window = (0.0, 1.0) if constant else table_window(onset)
+        if not constant:
+            breaks = _table_breaks(ct, cv, pc, vc, breaks,
+                                   (0.0, 1.0) if self.color_field else window)
         fitted_c, fitted_o = self._lookup(pc, vc, ct), self._lookup(po, vo, ot)
         return RampSpec(
             color_positions=pc,
@@ -448,20 +500,43 @@ class TransferFunction:
             color_error_linear=np.abs(fitted_c - cv).max(axis=0),
             opacity_error=float(np.abs(fitted_o - ov).max()),
             interpolation="CONSTANT" if constant else "LINEAR",
-            window=(0.0, 1.0) if constant else table_window(onset),
+            window=window,
+            color_breaks=breaks,
         )
 
     @staticmethod
     def _fit_colour(t, rgb, max_stops):
-        """Colour stops fitted as closely in linear RGB (what Cycles emits and the image
-        adds up) as 8-bit sRGB allows: the tightest of COLOUR_LINEAR_TOLERANCES whose fit
-        still keeps every channel within 1/255 in sRGB; else the best sRGB fit."""
-        for tolerance in COLOUR_LINEAR_TOLERANCES:
-            pos, val, err = fit_ramp(t, rgb, max_stops, metric=error_units(tolerance))
-            if err.max() <= 1.0:
-                return pos, val
-        pos, val, _ = fit_ramp(t, rgb, max_stops, metric=linear_to_srgb)
-        return pos, val
+        """(positions, values, breaks): colour stops within 1/255 in sRGB of the TF, fitted
+        as closely in linear RGB (what Cycles emits and the image adds up) as that allows.
+        One ramp of ``max_stops`` when it can keep 1/255 (the tightest of
+        COLOUR_LINEAR_TOLERANCES it reaches, else the best sRGB fit); otherwise the fewest
+        chained ramps (up to MAX_COLOUR_RAMPS, each rendered ramp costs shading time) that
+        reach COLOUR_IMAGE_TOLERANCE, then the looser tolerances, then the best sRGB fit.
+        ``breaks``: RampSpec.color_breaks."""
+        def fit(stops, tolerances):
+            for tolerance in tolerances:
+                pos, val, err = fit_ramp(t, rgb, stops, metric=error_units(tolerance))
+                if err.max() <= 1.0:
+                    return pos, val
+            return None
+
+        def srgb_fit(stops):
+            pos, val, err = fit_ramp(t, rgb, stops, metric=linear_to_srgb)
+            return (pos, val) if err.max() <= 1 / 255 else None
+
+        chained = [ramps * (max_stops - 1) + 1 for ramps in range(2, MAX_COLOUR_RAMPS + 1)]
+        tight = [x for x in COLOUR_LINEAR_TOLERANCES if x <= COLOUR_IMAGE_TOLERANCE]
+        loose = [x for x in COLOUR_LINEAR_TOLERANCES if x > COLOUR_IMAGE_TOLERANCE]
+        found = fit(max_stops, COLOUR_LINEAR_TOLERANCES) or srgb_fit(max_stops)
+        for tier in (tight, loose):
+            for stops in chained:
+                found = found or fit(stops, tier)
+        for stops in chained:
+            found = found or srgb_fit(stops)
+        if found is None:
+            found = fit_ramp(t, rgb, chained[-1] if chained else max_stops,
+                             metric=linear_to_srgb)[:2]
+        return (*found, _breaks(len(found[0]), max_stops))
 
     def _fit_opacity(self, t, alpha, max_stops, voxel_depth):
         """(positions, values, onset): the opacity stops, fitted in voxel opacity, with a

@@ -210,8 +210,10 @@ def vdb_info(path) -> list[dict]:
 
 
 # ---------------------------------------------------------------------- helpers
-#: Slab size of the shell writer: its few temporaries per slab stay cache-sized.
-_SHELL_SLAB_BYTES = 4 * 2**20
+#: Slab size of the shell writer (float32 bytes, rounded to whole leaves along x): each
+#: OpenVDB leaf (8³ voxels) is filled by one copy, and a slab's few temporaries stay small.
+_SHELL_SLAB_BYTES = 32 * 2**20
+_LEAF = 8
 
 
 def _shell_grid(vdb, vol: Volume, background: float, tolerance: float):
@@ -219,33 +221,65 @@ def _shell_grid(vdb, vol: Volume, background: float, tolerance: float):
 
     While copying, the grid background is a sentinel that no value equals, so
     copyFromArray activates the background-valued shell voxels too; switching the
-    background back turns the inactive sentinels into the true background.
+    background back turns the inactive sentinels into the true background. A slab with no
+    background-valued voxel is copied as it is and its shell filled as boxes (every voxel
+    next to it is then in the shell); only slabs that hold background are dilated. Slabs
+    are read one ahead, so a lazy source is never held whole.
     """
     sentinel = _sentinel(vol, background)
     grid = _new_grid(vdb, vol, sentinel)
     nx = vol.shape[0]
-    slabs = vol.slabs(_SHELL_SLAB_BYTES)
+    per_x = 4 * int(np.prod(vol.shape[1:]))
+    planes = max(_LEAF, _SHELL_SLAB_BYTES // per_x // _LEAF * _LEAF)
+    slabs = vol.slabs(planes * per_x)
     current = next(slabs)
     previous_plane = None
-    for nxt in (*slabs, None):
+    while current is not None:
+        nxt = next(slabs, None)
         i0, block = current
         i1 = i0 + block.shape[0]
         fill = block.dtype.type(background)
-        ext = np.pad(block, ((1, 1), (1, 1), (1, 1)), constant_values=fill)
-        if previous_plane is not None:
-            ext[0, 1:-1, 1:-1] = previous_plane
-        if nxt is not None:
-            ext[-1, 1:-1, 1:-1] = nxt[1][0]
-        active = (ext != fill) if tolerance == 0 else np.abs(ext - fill) > tolerance
-        out = np.where(_dilate(active), ext, ext.dtype.type(sentinel))
-        first = 0 if i0 == 0 else 1
-        last = out.shape[0] if i1 == nx else out.shape[0] - 1
-        grid.copyFromArray(np.ascontiguousarray(out[first:last]), (i0 - 1 + first, -1, -1),
-                           _typed(grid, 0))
+        if _differs(block, fill, tolerance).all():
+            grid.copyFromArray(block, (i0, 0, 0), _typed(grid, 0))
+            _fill_ring(grid, i0, i1, vol.shape[:3], fill)
+        else:
+            ext = np.pad(block, [(1, 1)] * 3 + [(0, 0)] * (block.ndim - 3),
+                         constant_values=fill)
+            if previous_plane is not None:
+                ext[0, 1:-1, 1:-1] = previous_plane
+            if nxt is not None:
+                ext[-1, 1:-1, 1:-1] = nxt[1][0]
+            keep = _dilate(_differs(ext, fill, tolerance))
+            out = np.where(keep.reshape(keep.shape + (1,) * (ext.ndim - 3)), ext,
+                           ext.dtype.type(sentinel))
+            first = 0 if i0 == 0 else 1
+            last = out.shape[0] if i1 == nx else out.shape[0] - 1
+            grid.copyFromArray(np.ascontiguousarray(out[first:last]),
+                               (i0 - 1 + first, -1, -1), _typed(grid, 0))
         previous_plane = block[-1]
         current = nxt
     grid.background = _typed(grid, background)
     return grid
+
+
+def _differs(block: np.ndarray, fill, tolerance: float) -> np.ndarray:
+    """Per voxel, whether ``block`` differs from the background ``fill`` by more than
+    ``tolerance`` (in any component, for a vector grid's block)."""
+    out = (block != fill) if tolerance == 0 else np.abs(block - fill) > tolerance
+    return out.any(axis=3) if out.ndim == 4 else out
+
+
+def _fill_ring(grid, i0: int, i1: int, shape, value) -> None:
+    """Activate, at ``value``, the shell of the array's x-slab [i0, i1): the voxels one
+    outside its y and z faces, and the x = −1 or x = nx plane where the slab reaches it."""
+    nx, ny, nz = shape
+    value = _typed(grid, value)
+    x0, x1 = i0 - (i0 == 0), i1 - 1 + (i1 == nx)
+    boxes = [((x0, -1, -1), (x1, -1, nz)), ((x0, ny, -1), (x1, ny, nz)),
+             ((x0, 0, -1), (x1, ny - 1, -1)), ((x0, 0, nz), (x1, ny - 1, nz))]
+    boxes += [((x, 0, 0), (x, ny - 1, nz - 1)) for x in (-1, nx) if x in (x0, x1)]
+    for lo, hi in boxes:
+        grid.fill(lo, hi, value, True)
 
 
 def _blocks(vol: Volume):
@@ -273,9 +307,12 @@ def _sentinel(vol: Volume, background: float) -> float:
 
 
 def _new_grid(vdb, vol: Volume, background: float):
-    """An empty Int32Grid (labels) or FloatGrid with the given background. Older OpenVDB
-    bindings (Debian's python3-openvdb 10) have no Int32Grid: labels then go into a float
-    grid, exact for classes up to 2**24, and read_vdb turns them back into integers."""
+    """An empty Int32Grid (labels), Vec3SGrid (an array with a last axis of 3) or FloatGrid
+    with the given background. Older OpenVDB bindings (Debian's python3-openvdb 10) have no
+    Int32Grid: labels then go into a float grid, exact for classes up to 2**24, and
+    read_vdb turns them back into integers."""
+    if len(vol.shape) == 4:
+        return vdb.Vec3SGrid((float(background),) * 3)
     if not vol.is_labels:
         return vdb.FloatGrid(float(background))
     if hasattr(vdb, "Int32Grid"):
@@ -288,8 +325,11 @@ def _new_grid(vdb, vol: Volume, background: float):
 
 
 def _typed(grid, value: float):
-    """A value in the grid's own scalar type (int for Int32 grids)."""
-    return int(value) if grid.valueTypeName.startswith("int") else float(value)
+    """A value in the grid's own type (int for Int32 grids, a triple for vector grids)."""
+    kind = grid.valueTypeName
+    if kind.startswith("vec3"):
+        return (float(value),) * 3
+    return int(value) if kind.startswith("int") else float(value)
 
 
 def _dilate(mask: np.ndarray) -> np.ndarray:

@@ -43,7 +43,8 @@ class Volume:
     ``data`` is float32 (or int32 for label volumes) indexed ``[x, y, z]``; it may be a
     lazy slab source (a numpy memmap, zarr, h5py or dask array) that is read one x-slab at a
     time when written. ``fields`` holds extra named grids of the same shape (for example
-    ``gradient_magnitude`` or a second quantity that drives colour). ``background`` is the
+    ``gradient_magnitude`` or a second quantity that drives colour), or of that shape
+    plus a last axis of 3 (vector grids: a label map's class indicators). ``background`` is the
     value of the field everywhere outside the array (the grid background): choose one the
     transfer function makes transparent, such as −1000 for CT data in Hounsfield units.
     """
@@ -280,12 +281,18 @@ class Volume:
         return self._with_fields(name, other.array())
 
     def with_class_indicators(self, classes) -> Volume:
-        """Add one float grid per label class k, 1 where the label is k and 0 elsewhere
-        (``material.CLASS_GRID``), which label maps render from."""
-        from .material import CLASS_GRID
+        """Add the indicator grids of label classes ``classes`` (``material.class_grids``:
+        vector grids whose components are 1 where the label is that class, 0 elsewhere),
+        which label maps render from."""
+        from .material import class_grids
 
         labels = self.array()
-        fields = {CLASS_GRID.format(int(k)): (labels == k).astype(np.float32) for k in classes}
+        fields = {}
+        for name, ks in class_grids(classes):
+            packed = np.zeros(labels.shape + (3,), np.float32)
+            for c, k in enumerate(ks):
+                packed[..., c] = labels == k
+            fields[name] = packed
         return dataclasses.replace(self, provenance=dict(self.provenance),
                                    fields={**self.fields, **fields})
 
@@ -535,7 +542,7 @@ def _slabs(a, shape, slab_bytes: int | None = None):
     HDF5) is cut at its chunk boundaries along x, so that each chunk is read once instead of
     once per slab through it, unless a chunk-wide slab would exceed twice the size."""
     budget = slab_bytes or SLAB_BYTES
-    per_x = max(1, shape[1] * shape[2] * 4)
+    per_x = max(1, int(np.prod(shape[1:])) * 4)
     step = max(1, budget // per_x)
     chunks = getattr(a, "chunks", None)  # [x, y, z] (LazyArray) or the store's own
     cx = int(chunks[0]) if chunks else 0

@@ -153,14 +153,28 @@ def _on_dask(jobs, pending, workers, scheduler, retries, report, b) -> None:
         by_host = _workers_by_host(client)
         report.workers = sum(by_host.values())
         tag = f"volplot-frame-{secrets.token_hex(4)}"
-        futures = {client.submit(run, jobs[k].to_dict(), by_host, key=f"{tag}-{k}",
-                                 retries=retries, pure=False): k for k in pending}
-        for future in as_completed(futures):
+        lost = dict.fromkeys(pending, 0)
+
+        def submit(k):
+            return client.submit(run, jobs[k].to_dict(), by_host, key=f"{tag}-{k}-{lost[k]}",
+                                 retries=retries, pure=False)
+
+        futures = {submit(k): k for k in pending}
+        done = as_completed(futures)
+        for future in done:
             k = futures[future]
             if future.status == "finished":
                 _record(report, k, future.result())
+            elif future.status != "error" and lost[k] < retries:
+                # cancelled or lost without an error of its own (its worker was restarting
+                # as the task reached it): submitted again, as a retry
+                lost[k] += 1
+                new = submit(k)
+                futures[new] = k
+                done.add(new)
+                continue
             else:
-                report.failed[k] = _reason(future.exception(), retries)
+                report.failed[k] = _reason(future.exception(), retries, future.status)
             b.update(1)
             b.set_postfix_str(_status(report, _running(client, tag)))
     finally:
@@ -247,11 +261,13 @@ def _record(report, k: int, result: dict) -> None:
         report.warnings[k] = result["warnings"]
 
 
-def _reason(exc, retries: int) -> str:
+def _reason(exc, retries: int, status: str = "error") -> str:
+    tries = f" ({retries + 1} tries)" if retries else ""
+    if exc is None:  # never raised: the scheduler dropped it
+        return f"its task was {status} by the Dask scheduler{tries}"
     if type(exc).__name__ == "KilledWorker":  # distributed's; Dask may not be installed
         return (f"its worker died {retries + 1} times while rendering it (killed, out of "
                 "memory or crashed)")
-    tries = f" ({retries + 1} tries)" if retries else ""
     return f"{type(exc).__name__}: {exc}{tries}"
 
 

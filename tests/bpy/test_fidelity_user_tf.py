@@ -9,7 +9,7 @@ import volplot
 from volplot.caster import Raycaster
 from volplot.colorspace import linear_to_srgb
 from volplot.metrics import save_comparison
-from volplot.scene import ramp_window, read_camera, read_material
+from volplot.scene import colour_splits, ramp_window, read_camera, read_material
 from volplot.transfer import TransferFunction
 
 PAPER = "x**2 + y**2 + z**2 - x**4 - y**4 - z**4"
@@ -20,9 +20,9 @@ def srgb8(linear):
     return np.round(np.clip(linear_to_srgb(np.clip(linear, 0, 1)), 0, 1) * 255).astype(int)
 
 
-def users_integral(p, tf=None):
+def users_integral(p, tf=None, step=FINE):
     """The reference caster's image of the plot's camera with the user's own TF."""
-    with Raycaster(p.volume, tf or p.tf, step=FINE * min(p.volume.spacing)) as caster:
+    with Raycaster(p.volume, tf or p.tf, step=step * min(p.volume.spacing)) as caster:
         return caster.render(read_camera(p.scene), early_termination=1.0)[..., :3]
 
 
@@ -53,18 +53,31 @@ def test_cycles_bakes_each_ramp_into_257_samples(empty_scene):
     assert error[257] < 3e-3 and error[256] > 2.5 * error[257], error
 
 
-@pytest.mark.parametrize("scene", ["paper threshold", "default look", "smooth"])
+@pytest.mark.parametrize("scene", ["paper threshold", "default look", "smooth",
+                                   "smooth ncar", "smooth topo"])
 def test_cycles_equals_the_integral_of_the_users_tf(empty_scene, artifacts, scene):
     """The paper's scene (96³, transparent below 180/255 of the range and linear above,
     viridis, the default three-quarter perspective view, 128²: it missed the 8-bit claim
     by 10/255 on 0.58 % of pixels), the default look on the same function, and a smooth
-    Gaussian. Measured (bpy 5.0.1): RMSE 4.1e-5, 1.5e-4 and 2e-5; 8-bit at most 1 level."""
-    if scene == "smooth":
+    Gaussian in plasma and in two maps on chained colour ramps (ncar, a rainbow; topo, a
+    steep sea-level segment, whose colour changes within a fraction of a voxel: Cycles
+    and the caster then march 1/8 and 1/32 voxel). Measured (bpy 5.0.1): RMSE 4.1e-5,
+    1.5e-4, 2e-5, 1.1e-4 and 1.3e-4; 8-bit at most 1 level, but for ncar 2 levels on
+    0.04 % of pixels (the documented claim: at most 0.1 % at 2/255). The two chained maps
+    are fitted within 1/255 in sRGB, looser in linear RGB than plasma (ncar 5e-4, topo
+    6e-3, plasma 6e-4), hence their RMSE."""
+    render, step, worst_allowed = {}, FINE, 1
+    if scene.startswith("smooth"):
         volume = volplot.Volume.from_expression("exp(-(x*x + y*y + z*z) / (2 * 0.35**2))",
                                                 ((-1, 1),) * 3, (48, 48, 48))
-        p = volplot.plot(volume, cmap="plasma", opacity="linear", clim=(0, 1),
+        cmap = scene.split()[1] if " " in scene else "plasma"
+        p = volplot.plot(volume, cmap=cmap, opacity="linear", clim=(0, 1),
                          resolution=(96, 96))
+        assert bool(colour_splits(p.object.data.materials[0])) == (cmap != "plasma")
         bound = 1e-4
+        if cmap != "plasma":
+            render, step, worst_allowed = {"step_rate": 0.125, "samples": 16}, FINE / 4, 2
+            bound = 2e-4
     else:
         volume = volplot.Volume.from_expression(PAPER, ((-1, 1),) * 3, (96, 96, 96))
         top = volume.value_range[1]
@@ -72,10 +85,10 @@ def test_cycles_equals_the_integral_of_the_users_tf(empty_scene, artifacts, scen
                    "clim": (0, top)} if scene == "paper threshold" else {}
         p = volplot.plot(volume, resolution=(128, 128), **options)
         bound = 1e-4 if scene == "paper threshold" else 3e-4
-    cycles = p.render("check").rgba[..., :3]
-    integral = users_integral(p)
+    cycles = p.render("check", **render).rgba[..., :3]
+    integral = users_integral(p, step=step)
     rmse, worst, share = compare_8bit(cycles, integral)
     if rmse > bound or worst > 1:
         save_comparison(cycles, integral, artifacts, scene.replace(" ", "_"))
-    assert rmse <= bound and worst <= 1, (rmse, worst, share)
+    assert rmse <= bound and worst <= worst_allowed and share <= 1e-3, (rmse, worst, share)
     assert cycles.max() > 0.05  # the scene is not empty

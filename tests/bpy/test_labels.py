@@ -36,7 +36,9 @@ def test_classes_keep_their_own_colour_and_hidden_ones_vanish(empty_scene):
     p = volplot.plot(segmentation(), cmap=TF, view="+z", projection="ORTHO",
                      resolution=(64, 64))
     nodes = p.object.data.materials[0].node_tree.nodes
-    assert "volplot.class.3.attribute" in nodes and "volplot.class.2.attribute" not in nodes
+    grids = {n.attribute_name for n in nodes if n.name.endswith(".attribute")}
+    assert grids == {"classes_1_3"}  # one vector grid for both visible classes, none for 2
+    assert "volplot.class.3.indicator" in nodes and "volplot.class.2.indicator" not in nodes
     img = p.render("check").rgba[..., :3]
     three, one = TF.evaluate(np.float64(3))[0], TF.evaluate(np.float64(1))[0]
     # every lit pixel's colour is a mix of classes 3 and 1 only (never class 2's): the

@@ -78,6 +78,43 @@ def test_user_edit_is_read_back(empty_scene):
     np.testing.assert_allclose(back.evaluate(np.float64(0.0))[0], (1, 0, 0), atol=F32)
 
 
+@pytest.mark.parametrize("name", ["ncar", "topo"])
+def test_chained_colour_ramps_are_read_back_and_edited(empty_scene, name):
+    """A map one Color Ramp cannot hold (ncar: a rainbow; topo: a steep sea-level segment)
+    gets chained ramps: read back as the fitted stops, each ramp's edits seen where its
+    part of the range lies, and the splits Cycles' tables follow."""
+    from volplot.scene import colour_splits, cycles_transfer, ramp_window
+
+    tf = TransferFunction.from_colormap(name, vmin=-2, vmax=3, opacity="linear")
+    spec = tf.to_ramps()
+    mat = build_material(tf, "density", unit_distance=0.5)
+    nodes = mat.node_tree.nodes
+    ramps = [n for n in nodes if n.bl_idname == "ShaderNodeValToRGB" and "color" in n.name]
+    assert len(ramps) == len(spec.color_breaks) + 1 > 1
+    assert all(len(r.color_ramp.elements) <= 32 for r in ramps)
+    splits = colour_splits(mat)
+    np.testing.assert_allclose(splits, spec.color_positions[list(spec.color_breaks)], atol=F32)
+    back = read_material(mat)[0]
+    fitted = TransferFunction.from_ramps(spec, -2, 3)
+    s = np.linspace(-2.5, 3.5, 6001)
+    np.testing.assert_allclose(back.evaluate(s)[0], fitted.evaluate(s)[0], atol=1e-5)
+    users = linear_to_srgb(tf.evaluate(s)[0])
+    table = cycles_transfer(mat).evaluate(s)[0]
+    assert np.abs(linear_to_srgb(table) - users).max() <= 1 / 255
+    assert ramp_window(mat) == spec.window
+    last = ramps[-1].color_ramp.elements[-1]
+    last.color = (1.0, 0.0, 1.0, 1.0)  # the top of the range, in the last ramp
+    np.testing.assert_allclose(read_material(mat)[0].evaluate(np.float64(3.0))[0], (1, 0, 1),
+                               atol=F32)
+    middle = nodes["volplot.color_ramp.1"].color_ramp.elements[1]
+    before = read_material(mat)[0]
+    middle.color = (0.0, 1.0, 0.0, 1.0)
+    edited = read_material(mat)[0]
+    changed = np.abs(edited.evaluate(s)[0] - before.evaluate(s)[0]).max(axis=1) > 1e-6
+    lo, hi = (float(tf.denormalize(b)) for b in (splits[0], (splits[1:] or (1.0,))[0]))
+    assert changed.any() and np.all((s[changed] >= lo - 1e-6) & (s[changed] <= hi + 1e-6))
+
+
 def test_recipe_nodes(empty_scene):
     obj = add_to_scene(blob(), TFS["viridis-threshold"])
     nodes = obj.data.materials[0].node_tree.nodes

@@ -325,8 +325,9 @@ def test_workers_are_kept_between_renders_and_a_dead_one_is_replaced():
 
 
 @pytest.mark.parametrize("mode", ["emission_absorption", "lit", "mip"])
-def test_quad_and_pair_grids_give_identical_images(monkeypatch, mode):
-    """Grids up to _QUAD_BYTES gather corner quads, larger ones pairs: same numbers."""
+def test_quad_pair_and_plain_grids_give_identical_images(monkeypatch, mode):
+    """Grids up to _QUAD_BYTES gather corner quads, up to _PAIR_BYTES pairs, larger ones
+    plain values: same numbers."""
     from volplot import caster
 
     vol, cam = paper_volume(), paper_camera(40)
@@ -335,6 +336,27 @@ def test_quad_and_pair_grids_give_identical_images(monkeypatch, mode):
     rc = Raycaster(vol, PAPER_TF, mode=mode)
     assert rc.grid.dtype == np.complex64  # the pair layout
     assert np.array_equal(quads, rc.render(cam))
+    monkeypatch.setattr(caster, "_PAIR_BYTES", 0)
+    rc = Raycaster(vol, PAPER_TF, mode=mode)
+    assert rc.grid.dtype == np.float32 and rc.grid.size == np.prod(np.add(vol.shape, 3))
+    assert np.array_equal(quads, rc.render(cam))
+
+
+@pytest.mark.parametrize("shape", [(33, 20, 17), (7, 9, 8)])
+def test_skipping_grid_built_in_chunks_is_the_one_built_whole(monkeypatch, shape):
+    """The skipping grid's set-up, x-chunks of one block or of many (ragged ends, blocks
+    past the data), gives the same reach as one chunk."""
+    from volplot import caster
+
+    a = np.zeros(shape, np.float32)
+    a[shape[0] // 3, shape[1] // 2, shape[2] // 4] = 1.0
+    a[-1, 0, -1] = 0.8
+    vol = volplot.Volume.from_array(a)
+    whole = Raycaster(vol, PAPER_TF).blocks[0]
+    assert 0 < np.count_nonzero(whole) < whole.size
+    for chunk in (1, 3 * 4 * caster._BLOCK * 64):
+        monkeypatch.setattr(caster, "_BLOCK_CHUNK_BYTES", chunk)
+        assert np.array_equal(Raycaster(vol, PAPER_TF).blocks[0], whole)
 
 
 @pytest.mark.parametrize("projection", ["PERSP", "ORTHO"])

@@ -6,37 +6,50 @@ import pytest
 from volplot.colormaps import colormap_names
 from volplot.colorspace import linear_to_srgb
 from volplot.errors import TransferFunctionError
-from volplot.ramp_fit import fit_ramp, interpolate
+from volplot.ramp_fit import MAX_COLOUR_RAMPS, fit_ramp, interpolate, on_window
 from volplot.transfer import TransferFunction
 
 pytestmark = pytest.mark.unit
 
-# Maps whose 32-stop LINEAR ramp misses 1/255 per sRGB channel, with the measured worst error
-# in 8-bit steps (max over channels). They change hue quickly (rainbows, cyclic and banded maps),
-# which linear-RGB interpolation between 32 stops cannot follow more closely.
-EXCEPTIONS = {
-    "ncar": 9.48, "nipy_spectral": 6.71, "hsv": 4.16, "yorick:rainbow": 2.94, "stern": 2.03,
-    "jet": 1.9, "seasons": 1.72, "CET_C6": 1.67, "hsl": 1.61, "fusion": 1.57, "RdYeBuCy": 1.43,
-    "delta": 1.43, "fire": 1.27, "CET_C1": 1.24, "emergency": 1.23, "CET_C4": 1.23,
-    "wildfire": 1.23, "viola": 1.21, "gnuplot2": 1.18, "CET_R4": 1.16, "balance": 1.15,
-    "rainforest": 1.11, "redshift": 1.09, "kindlmann": 1.06, "CET_CBC2": 1.06, "icefire": 1.05,
-    "CET_C7": 1.01, "CET_C11": 1.01, "GreenFireBlue": 1.01,
-}
-
-
-def test_every_bundled_colormap_fits_32_stops():
-    misses = {}
+def test_every_bundled_colormap_fits_within_one_level_as_cycles_renders_it():
+    """Every bundled colormap on chained ramps of at most 32 stops, within 1/255 of the
+    user's TF in 8-bit sRGB both as fitted and as Cycles tabulates each ramp (257 samples
+    over its part of the input); most need one ramp, rainbows and steep maps a few."""
+    x = np.linspace(0, 1, 8193)
+    ramps = []
     for name in colormap_names():
-        spec = TransferFunction.from_colormap(name, vmin=0, vmax=1).to_ramps()
-        assert len(spec.color_positions) <= 32 and spec.color_positions[[0, -1]].tolist() == [0, 1]
+        tf = TransferFunction.from_colormap(name, vmin=0, vmax=1)
+        spec = tf.to_ramps()
+        cuts = [0, *spec.color_breaks, len(spec.color_positions) - 1]
+        assert len(cuts) - 1 <= MAX_COLOUR_RAMPS and np.all(np.diff(cuts) <= 31), name
         assert np.all(np.diff(spec.color_positions) >= 0)
-        err = float(spec.color_error.max()) * 255
-        if err > 1.0:
-            misses[name] = err
-    for name, err in misses.items():
-        assert name in EXCEPTIONS, f"{name} misses 1/255 with 32 stops: {err:.2f}/255"
-        assert err <= EXCEPTIONS[name] + 0.01
-    assert set(EXCEPTIONS) == set(misses), "an exception now fits: drop it from the list"
+        assert np.all(np.diff(spec.color_positions[cuts]) > 0), name  # no empty ramp
+        assert float(spec.color_error.max()) * 255 <= 1.0, name
+        splits = on_window(spec.color_positions[list(spec.color_breaks)], spec.window)
+        cycles = TransferFunction.from_ramps(spec, 0, 1).tabulated(
+            window=spec.window, color_splits=tuple(splits))
+        users = linear_to_srgb(tf.evaluate(x)[0])
+        assert np.abs(linear_to_srgb(cycles.evaluate(x)[0]) - users).max() * 255 <= 1.0, name
+        ramps.append(len(cuts) - 1)
+    counts = np.bincount(ramps)
+    assert counts[1] > 0.8 * len(ramps) and len(counts) > 2  # one ramp is the rule
+
+
+def test_a_steep_segment_meets_cycles_table_on_a_ramp_boundary():
+    """A colour jump over 1/1000 of the range between table samples: one ramp's table
+    smears it over a cell (tens of levels off); a second ramp meeting at the jump's kink
+    holds it within one level."""
+    tf = TransferFunction([0, 0.3001, 0.3011, 1], [[0, 0, 1], [0, 0, 1], [1, 1, 0], [1, 1, 0]],
+                          [0, 1], [1, 1], 0, 1)
+    spec = tf.to_ramps()
+    assert spec.color_breaks
+    x = np.linspace(0, 1, 100001)
+    users = linear_to_srgb(tf.evaluate(x)[0])
+    one = tf.tabulated(window=spec.window)
+    splits = on_window(spec.color_positions[list(spec.color_breaks)], spec.window)
+    chained = tf.tabulated(window=spec.window, color_splits=tuple(splits))
+    assert np.abs(linear_to_srgb(one.evaluate(x)[0]) - users).max() * 255 > 20
+    assert np.abs(linear_to_srgb(chained.evaluate(x)[0]) - users).max() * 255 <= 1.0
 
 
 def test_fit_is_exact_for_few_stops_and_honours_jumps():

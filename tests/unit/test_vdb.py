@@ -133,6 +133,97 @@ def test_shell_activates_neighbours_without_changing_values(monkeypatch):
     assert set(np.unique(back)) == {0, 1, 2, 3}
 
 
+def _dilated(mask):
+    """26-neighbourhood dilation as the OR of the 27 shifts (independent of vdb._dilate)."""
+    p = np.pad(mask, 1)
+    out = np.zeros_like(mask)
+    for dx, dy, dz in np.ndindex(3, 3, 3):
+        out |= p[dx:dx + mask.shape[0], dy:dy + mask.shape[1], dz:dz + mask.shape[2]]
+    return out
+
+
+@pytest.mark.parametrize("background", [0.0, 2.5])
+def test_shell_of_mixed_slabs_is_the_dilated_data(monkeypatch, background):
+    """Slabs without background voxels (copied whole, shell filled as boxes) beside slabs
+    with them (dilated): the active set is exactly the one-voxel dilation of the data."""
+    rng = np.random.default_rng(3)
+    a = (rng.random((40, 9, 11)) + 3).astype(np.float32)
+    a[8:16][rng.random((8, 9, 11)) < 0.8] = background  # one slab mostly background
+    a[24:26] = background  # background planes inside a slab
+    a[39, 4, 5] = background
+    monkeypatch.setattr(vdbmod, "_SHELL_SLAB_BYTES", 8 * 4 * 9 * 11)  # 8-plane slabs
+    read = []
+    original = Volume.slabs
+
+    def counted(self, slab_bytes=None):
+        for i0, block in original(self, slab_bytes):
+            read.append(i0)
+            yield i0, block
+
+    monkeypatch.setattr(Volume, "slabs", counted)
+    real_grid = vdbmod._new_grid
+    seen_before_copy = []
+
+    class Recording:
+        def __init__(self, grid):
+            object.__setattr__(self, "grid", grid)
+
+        def __getattr__(self, name):
+            return getattr(self.grid, name)
+
+        def __setattr__(self, name, value):
+            setattr(self.grid, name, value)
+
+        def copyFromArray(self, block, ijk, tolerance):
+            seen_before_copy.append(len(read))
+            self.grid.copyFromArray(block, ijk, tolerance)
+
+    monkeypatch.setattr(vdbmod, "_new_grid", lambda *args: Recording(real_grid(*args)))
+    vol = Volume.from_array(a, background=background)
+    grid = vdbmod._shell_grid(vdbmod.openvdb_module(), vol, background, 0.0)
+    assert read == [0, 8, 16, 24, 32]
+    assert seen_before_copy == [2, 3, 4, 5, 5]  # each slab copied with one read ahead
+    expected = _dilated(np.pad(a != background, 1))
+    active = np.zeros(expected.shape, bool)
+    for item in grid.iterOnValues():
+        (x0, y0, z0), (x1, y1, z1) = item["min"], item["max"]
+        active[x0 + 1:x1 + 2, y0 + 1:y1 + 2, z0 + 1:z1 + 2] = True
+    np.testing.assert_array_equal(active, expected)
+    back = np.zeros(expected.shape, np.float32)
+    grid.copyToArray(back, (-1, -1, -1))
+    np.testing.assert_array_equal(back[1:-1, 1:-1, 1:-1], a)
+    assert grid.background == background and set(np.unique(back[~active])) <= {background}
+
+
+def test_vector_field_is_a_vec3_grid_with_its_shell(monkeypatch):
+    """A field with a last axis of 3 (a label map's packed class indicators) becomes a
+    Vec3SGrid: values exact, active set the dilation of voxels with any non-zero component,
+    the same for slabs with and without background."""
+    rng = np.random.default_rng(5)
+    labels = rng.integers(0, 4, (24, 7, 9))
+    labels[:8] = 0
+    labels[8:16] = np.where(labels[8:16] == 0, 1, labels[8:16])  # a slab without background
+    vol = Volume.from_array(labels, labels=True).with_class_indicators([1, 3])
+    name, packed = next(iter(vol.fields.items()))
+    assert name == "classes_1_3" and packed.shape == (24, 7, 9, 3)
+    np.testing.assert_array_equal(packed[..., 1], labels == 3)
+    assert not packed[..., 2].any()
+    monkeypatch.setattr(vdbmod, "_SHELL_SLAB_BYTES", 8 * 4 * 3 * 7 * 9)  # 8-plane slabs
+    grid = vdbmod.to_grids(vol, shell=True)[1]
+    assert grid.valueTypeName == "vec3s" and grid.name == name
+    assert tuple(grid.background) == (0.0, 0.0, 0.0)
+    expected = _dilated(np.pad(packed.any(axis=3), 1))
+    active = np.zeros(expected.shape, bool)
+    for item in grid.iterOnValues():
+        (x0, y0, z0), (x1, y1, z1) = item["min"], item["max"]
+        active[x0 + 1:x1 + 2, y0 + 1:y1 + 2, z0 + 1:z1 + 2] = True
+    np.testing.assert_array_equal(active, expected)
+    back = np.full(expected.shape + (3,), -1.0, np.float32)
+    grid.copyToArray(back, (-1, -1, -1))
+    np.testing.assert_array_equal(back[1:-1, 1:-1, 1:-1], packed)
+    assert not back[~expected].any()  # the background is (0, 0, 0)
+
+
 def test_write_is_atomic(tmp_path, monkeypatch):
     path = tmp_path / "keep.vdb"
     good = Volume.from_array(np.ones((4, 4, 4)))
