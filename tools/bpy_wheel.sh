@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The fidelity tests of the bpy tier on another bpy wheel (default 4.2.23, the 4.2 LTS),
-# in its own venv under the cache ($VOLPLOT_CACHE, else ~/.cache/volplot):
+# The fidelity and label-map tests of the bpy tier on another bpy wheel (default 4.2.23,
+# the 4.2 LTS), in its own venv under the cache ($VOLPLOT_CACHE, else ~/.cache/volplot):
 #   tools/bpy_wheel.sh [VERSION] [pytest args]
 # The 4.2 wheel ships no OpenVDB Python module, so it cannot write grids: the same tests run
 # first on the 5.0 wheel (.venv) with a fresh grid cache, which writes every grid file
@@ -23,7 +23,8 @@ grids=$(mktemp -d)
 trap 'rm -rf "$grids"' EXIT
 # the CT phantom's air (-1000 HU) gets a ring on 4.x (compat.py), which makes other files;
 # the border trap writes a grid itself
-tests=(tests/bpy/test_fidelity_user_tf.py tests/bpy/test_fidelity.py -k "not phantom and not border_trap")
+tests=(tests/bpy/test_fidelity_user_tf.py tests/bpy/test_fidelity.py tests/bpy/test_labels.py
+       -k "not phantom and not border_trap")
 VOLPLOT_TEST_GRIDS=$grids .venv/bin/python -m pytest -q -p no:cacheprovider "${tests[@]}" >/dev/null
 VOLPLOT_CACHE=$grids .venv/bin/python -c \
   'from volplot.build_probe import probe_volume; from volplot.scene import grid_file

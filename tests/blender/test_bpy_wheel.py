@@ -1,5 +1,5 @@
-"""The fidelity tests on the bpy 4.2 LTS wheel (tools/bpy_wheel.sh: its own venv; grids
-written by the 5.0 wheel, since the 4.2 wheel has no OpenVDB Python module)."""
+"""The fidelity and label-map tests on the bpy 4.2 LTS wheel (tools/bpy_wheel.sh: its own
+venv; grids written by the 5.0 wheel, since the 4.2 wheel has no OpenVDB Python module)."""
 
 from tier import ROOT, assert_tier_passes
 

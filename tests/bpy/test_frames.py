@@ -61,6 +61,36 @@ def test_two_workers_render_a_time_series_and_a_rerun_renders_nothing(tmp_path):
     assert [os.stat(j.output).st_mtime_ns for j in jobs] == stamps
 
 
+def test_a_task_the_scheduler_drops_is_submitted_again(tmp_path, monkeypatch):
+    """A frame whose task ends cancelled (no error of its own: what a worker restarting as
+    the task reaches it gives) is submitted again and rendered, not reported as failed."""
+    from volplot.frames import runner
+
+    made = runner.local_cluster
+    submitted = []
+
+    def dropping_first_try(n, retries=2):
+        cluster, client = made(n, retries)
+        submit = client.submit
+
+        def wrapped(*args, key, **kw):
+            future = submit(*args, key=key, **kw)
+            submitted.append(key.rsplit("-", 2)[1:])
+            if key.endswith("-0-0"):  # frame 0's first try
+                client.cancel(future)
+            return future
+
+        client.submit = wrapped
+        return cluster, client
+
+    monkeypatch.setattr(runner, "local_cluster", dropping_first_try)
+    jobs = _jobs(tmp_path, n=2)
+    report = render_frames(jobs, workers=2)
+    assert report.ok and sorted(report.rendered) == [0, 1], str(report)
+    assert sorted(submitted) == [["0", "0"], ["0", "1"], ["1", "0"]]
+    assert all(job.done() for job in jobs)
+
+
 def test_a_worker_that_grew_is_restarted_after_its_job(tmp_path, monkeypatch):
     monkeypatch.setenv("VOLPLOT_WORKER_GROWTH_MIB", "-1")  # any second job grew "too much"
     jobs = _jobs(tmp_path, n=5)
