@@ -17,9 +17,10 @@ PAPER_FUNCTION = "x**2 + y**2 + z**2 - x**4 - y**4 - z**4"
 
 
 def demo(args) -> None:
-    """Render the reference paper's implicit function with its threshold: values below
+    """A figure of the reference paper's implicit function with its threshold: values below
     180/255 of the maximum transparent, colour and opacity rising above in the default
-    look (volplot.look), so the lobes' cores show the colormap's top."""
+    look (volplot.look), so the lobes' cores show the colormap's top; with a colorbar of
+    colour and opacity, a scale bar and the function as its title."""
     from .look import default_transfer_function
     from .plotting import plot
     from .volume import Volume
@@ -33,10 +34,12 @@ def demo(args) -> None:
     p = plot(volume, cmap=tf, view=args.view, projection="PERSP",
              resolution=(args.size, args.size), empty=True)
     out = Path(args.out)
-    result = p.render("publication", path=out, samples=args.samples,
-                      background=tuple(args.background))
-    print(f"volplot demo: wrote {out.resolve()} ({args.size}×{args.size}, {args.voxels}³ voxels, "
-          f"{result.settings.samples} samples, {result.seconds:.1f} s Cycles)")
+    result = p.figure(out, samples=args.samples, background=tuple(args.background),
+                      colorbar=True, scalebar=True, label="f",
+                      title="f = x² + y² + z² − x⁴ − y⁴ − z⁴")
+    print(f"volplot demo: wrote {out.resolve()} (a {args.size}×{args.size} render of "
+          f"{args.voxels}³ voxels, {result.recipe.render['samples']} samples, "
+          f"{result.seconds:.1f} s Cycles; how it was made: {result.sidecar.name})")
 
 
 def _open_blend(path: str) -> None:
@@ -356,8 +359,10 @@ def parser() -> argparse.ArgumentParser:
                   "an error")
     sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
     d = sub.add_parser("demo", help="render the demo figure from built-in data")
-    d.add_argument("--out", default="out/demo.png", help="PNG to write (default out/demo.png)")
-    d.add_argument("--size", type=int, default=512, help="image width and height in pixels")
+    d.add_argument("--out", default="out/demo.png",
+                   help="figure to write: .png, .pdf, .svg or .tif (default out/demo.png)")
+    d.add_argument("--size", type=int, default=512,
+                   help="the render's width and height in pixels (the figure adds its colorbar)")
     d.add_argument("--voxels", type=int, default=96, help="grid points per axis")
     d.add_argument("--samples", type=int, help="Cycles samples per pixel (default: the "
                    "publication preset's 4, on a 2×2 grid of pixel centres)")

@@ -8,16 +8,25 @@ from PIL import Image
 
 import volplot
 from volplot.plotting import Plot
+from volplot.provenance import read_sidecar
 
 
 def test_demo_writes_the_figure(tmp_path):
     out = tmp_path / "demo.png"
     proc = run("demo", "--out", str(out), "--size", "48", "--voxels", "24", "--samples", "2")
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert str(out) in proc.stdout
+    assert str(out) in proc.stdout and "demo.png.json" in proc.stdout
+    recipe = read_sidecar(out)
+    assert recipe.figure["colorbar"] and recipe.figure["scalebar"]
+    assert recipe.render["samples"] == 2 and recipe.camera["resolution"] == [48, 48]
     img = np.asarray(Image.open(out).convert("RGB"), float)
-    assert img.shape == (48, 48, 3)
-    assert img[20:28, 20:28].max() > 40 and img[0, 0].max() < 5  # the shape on black
+    h, w, _ = img.shape
+    assert w > h  # the colorbar beside the panel
+    assert img[0, 0].min() > 250  # the figure's white page
+    dark = img.max(axis=2) < 5  # the render's black background
+    rows, cols = np.nonzero(dark)
+    panel = img[rows.min():rows.max() + 1, cols.min():cols.max() + 1]
+    assert panel.shape[0] > h / 3 and panel.max() > 100  # the lobes on black
 
 
 def test_check_an_expression_prints_the_comparison(tmp_path):
