@@ -156,15 +156,37 @@ def draw_axes(ax, camera, bounds, units: str = "", labels=("x", "y", "z"), color
         out = np.array([mx - cx, my - cy])
         out /= np.linalg.norm(out) or 1.0
         tick = 0.012 * max(camera.resolution)
+        align = _away(out)
+        texts = []
         for v, x, y in zip(values, px, py):
             ax.plot([x, x + out[0] * tick], [y, y + out[1] * tick], color=color, linewidth=0.6)
-            ax.text(x + out[0] * 2.2 * tick, y + out[1] * 2.2 * tick, f"{v:g}", color=color,
-                    fontsize=fontsize, ha="center", va="center")
+            texts.append(ax.text(x + out[0] * 1.8 * tick, y + out[1] * 1.8 * tick, f"{v:g}",
+                                 color=color, fontsize=fontsize, **align))
         name = f"{labels[axis]} ({units})" if units else labels[axis]
-        ax.text(mx + out[0] * 5.5 * tick, my + out[1] * 5.5 * tick, name, color=color,
-                fontsize=fontsize, ha="center", va="center")
+        reach = 1.8 * tick + _depth(ax, texts, out) + tick
+        ax.text(mx + out[0] * reach, my + out[1] * reach, name, color=color,
+                fontsize=fontsize, **align)
         ticks[axis] = (values, px, py)
     return {"edges": drawn, "ticks": ticks}
+
+
+def _away(out) -> dict:
+    """Text alignment that puts a label on the ``out`` side of its anchor (image
+    coordinates, y down), so that it grows away from the edge it labels."""
+    ha = "left" if out[0] > 0.38 else "right" if out[0] < -0.38 else "center"
+    va = "top" if out[1] > 0.38 else "bottom" if out[1] < -0.38 else "center"
+    return {"ha": ha, "va": va}
+
+
+def _depth(ax, texts, out) -> float:
+    """How far the largest of ``texts`` reaches along ``out``, in image pixels."""
+    to_data = ax.transData.inverted()
+    depth = 0.0
+    for text in texts:
+        box = text.get_window_extent()
+        (x0, y0), (x1, y1) = to_data.transform([[box.x0, box.y0], [box.x1, box.y1]])
+        depth = max(depth, abs(x1 - x0) * abs(out[0]) + abs(y1 - y0) * abs(out[1]))
+    return depth
 
 
 def draw_orientation(ax, camera, space: str = "RAS", color="white", fontsize=7,

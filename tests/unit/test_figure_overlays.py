@@ -86,6 +86,30 @@ def test_axes_edges_and_ticks_land_on_the_projected_box():
             assert _on_segment(x, y, *edge)
 
 
+@pytest.mark.parametrize("projection", ["ORTHO", "PERSP"])
+def test_axis_labels_grow_away_from_the_box(projection):
+    """No tick label covers the box edge it labels (wide labels such as "-0.5" used to be
+    centred across it), and each axis name overlaps no other text."""
+    from matplotlib.figure import Figure
+
+    lo, hi = np.array([-1.0, -1.0, -1.0]), np.array([1.0, 1.0, 1.0])
+    cam = Camera.frame(np.stack([lo, hi]), view="iso", projection=projection,
+                       resolution=(256, 256), margin=0.14)
+    fig = Figure(figsize=(2.2, 2.2), dpi=300)
+    ax = fig.add_axes((0, 0, 1, 1))
+    overlays.show_render(ax, np.zeros((256, 256, 3)))
+    drawn = overlays.draw_axes(ax, cam, (lo, hi), fontsize=5)
+    boxes = {t: t.get_window_extent() for t in ax.texts}
+    for _, px, py in drawn["ticks"].values():
+        for x, y in ax.transData.transform(np.column_stack([px, py])):
+            assert not any(b.contains(x, y) for b in boxes.values())
+    names = [t for t in ax.texts if t.get_text() in "xyz"]
+    assert len(names) == 3
+    for name in names:
+        others = [b for t, b in boxes.items() if t is not name]
+        assert not any(boxes[name].overlaps(b) for b in others), name.get_text()
+
+
 def _on_segment(x, y, a, b, tol=1e-6):
     a, b, p = np.asarray(a), np.asarray(b), np.array([x, y])
     d = b - a
