@@ -25,7 +25,7 @@ from .ramp_fit import off_window, on_window
 from .render_settings import RenderSettings, preset
 from .vdb import write_vdb
 from .version import __version__
-from .volume import Volume
+from .volume import ClassIndicators, Volume, field_slabs
 
 PROP_KEY = "volplot"
 #: Custom property that tags the camera and light volplot made (one each per scene).
@@ -53,7 +53,12 @@ def content_hash(volume: Volume) -> str:
     for _, block in volume.slabs():
         h.update(memoryview(block).cast("B"))  # slabs are C-contiguous: hashed without a copy
     for name in sorted(volume.fields):
-        h.update(memoryview(np.ascontiguousarray(volume.fields[name])).cast("B"))
+        values = volume.fields[name]
+        if isinstance(values, ClassIndicators) and values.labels is volume.data:
+            h.update(repr(values.classes).encode())  # a function of the labels just hashed
+            continue
+        for _, block in field_slabs(values):
+            h.update(memoryview(block).cast("B"))
     return h.hexdigest()
 
 

@@ -283,16 +283,11 @@ class Volume:
     def with_class_indicators(self, classes) -> Volume:
         """Add the indicator grids of label classes ``classes`` (``material.class_grids``:
         vector grids whose components are 1 where the label is that class, 0 elsewhere),
-        which label maps render from."""
+        which label maps render from. They are computed from the labels slab by slab
+        whenever they are read (ClassIndicators), never held whole."""
         from .material import class_grids
 
-        labels = self.array()
-        fields = {}
-        for name, ks in class_grids(classes):
-            packed = np.zeros(labels.shape + (3,), np.float32)
-            for c, k in enumerate(ks):
-                packed[..., c] = labels == k
-            fields[name] = packed
+        fields = {name: ClassIndicators(self.data, ks) for name, ks in class_grids(classes)}
         return dataclasses.replace(self, provenance=dict(self.provenance),
                                    fields={**self.fields, **fields})
 
@@ -535,6 +530,41 @@ def _check_shape(a) -> tuple[int, int, int]:
         raise VolumeError(f"array shape {shape} has an empty axis")
     check_voxels(shape, f"the array ({type(a).__name__})")
     return shape
+
+
+class ClassIndicators:
+    """The indicators of up to three label classes as a lazy (nx, ny, nz, 3) float32 array:
+    component c is 1 where ``labels`` equals ``classes[c]``, 0 elsewhere. Read as x-slabs
+    (``a[i0:i1]``), or whole (``a[...]``, ``np.asarray(a)``)."""
+
+    ndim = 4
+    dtype = np.dtype(np.float32)
+
+    def __init__(self, labels, classes):
+        self.labels, self.classes = labels, tuple(int(k) for k in classes)
+        self.shape = tuple(int(n) for n in labels.shape) + (3,)
+
+    def __getitem__(self, key):
+        if isinstance(key, slice) and key.step in (None, 1):
+            return self._block(np.asarray(self.labels[key]))
+        return self._block(np.asarray(self.labels[...]))[key]
+
+    def __array__(self, dtype=None, copy=None):
+        out = self[...]
+        return out if dtype is None else out.astype(dtype)
+
+    def _block(self, labels: np.ndarray) -> np.ndarray:
+        out = np.zeros(labels.shape + (3,), np.float32)
+        for c, k in enumerate(self.classes):
+            out[..., c] = labels == k
+        return out
+
+
+def field_slabs(values):
+    """``(i0, block)`` C-contiguous float32 x-slabs of an extra field (an array or a lazy
+    source such as ClassIndicators)."""
+    for i0, block in _slabs(values, values.shape):
+        yield i0, np.require(block, np.float32, ["C"])
 
 
 def _slabs(a, shape, slab_bytes: int | None = None):

@@ -204,8 +204,10 @@ def test_vector_field_is_a_vec3_grid_with_its_shell(monkeypatch):
     labels[:8] = 0
     labels[8:16] = np.where(labels[8:16] == 0, 1, labels[8:16])  # a slab without background
     vol = Volume.from_array(labels, labels=True).with_class_indicators([1, 3])
-    name, packed = next(iter(vol.fields.items()))
-    assert name == "classes_1_3" and packed.shape == (24, 7, 9, 3)
+    name, lazy = next(iter(vol.fields.items()))
+    packed = np.asarray(lazy)
+    assert name == "classes_1_3" and lazy.shape == packed.shape == (24, 7, 9, 3)
+    np.testing.assert_array_equal(lazy[8:16], packed[8:16])  # slabs read from the labels
     np.testing.assert_array_equal(packed[..., 1], labels == 3)
     assert not packed[..., 2].any()
     monkeypatch.setattr(vdbmod, "_SHELL_SLAB_BYTES", 8 * 4 * 3 * 7 * 9)  # 8-plane slabs
@@ -330,6 +332,29 @@ def test_memmap_write_memory_is_bounded_by_the_slab(tmp_path, monkeypatch):
     tracemalloc.stop()
     assert peak < 8 * 2**20 / 4, peak
     assert read_vdb(tmp_path / "big.vdb").data[::4, ::4, ::4].min() == 1.0
+
+
+def test_class_indicators_are_written_without_being_held(tmp_path, monkeypatch):
+    """A label map's packed indicators (12 bytes a voxel per three classes) are computed
+    slab by slab while their grids are written: traced numpy memory stays a fraction of one
+    dense pack, and the file holds them exactly."""
+    import tracemalloc
+
+    rng = np.random.default_rng(2)
+    labels = rng.integers(0, 10, (384, 64, 64)).astype(np.int32)  # 6 MiB
+    monkeypatch.setattr(vdbmod, "_SHELL_SLAB_BYTES", 8 * 4 * 3 * 64 * 64)  # 8-plane slabs
+    vol = Volume.from_array(labels, labels=True)
+    pack = 12 * labels.size  # one dense pack of three classes: 18 MiB
+    tracemalloc.start()
+    write_vdb(tmp_path / "labels.vdb", vol.with_class_indicators(range(1, 10)), shell=True)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert peak < pack / 4, peak
+    grids = {g.name: g for g in vdbmod.openvdb_module().readAll(str(tmp_path / "labels.vdb"))[0]}
+    assert sorted(grids) == ["classes_1_2_3", "classes_4_5_6", "classes_7_8_9", "density"]
+    back = np.zeros(labels.shape + (3,), np.float32)
+    grids["classes_4_5_6"].copyToArray(back)
+    np.testing.assert_array_equal(back, np.stack([labels == k for k in (4, 5, 6)], axis=-1))
 
 
 def test_labels_without_int32_grids_round_trip_through_float(tmp_path, monkeypatch):
