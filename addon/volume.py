@@ -44,7 +44,8 @@ class Volume:
     lazy slab source (a numpy memmap, zarr, h5py or dask array) that is read one x-slab at a
     time when written. ``fields`` holds extra named grids of the same shape (for example
     ``gradient_magnitude`` or a second quantity that drives colour), or of that shape
-    plus a last axis of 3 (vector grids: a label map's class indicators). ``background`` is the
+    plus a last axis of 3 (vector grids: a label map's class indicators, computed from the
+    labels when read). ``background`` is the
     value of the field everywhere outside the array (the grid background): choose one the
     transfer function makes transparent, such as −1000 for CT data in Hounsfield units.
     """
