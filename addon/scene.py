@@ -25,7 +25,7 @@ from .ramp_fit import off_window, on_window
 from .render_settings import RenderSettings, preset
 from .vdb import write_vdb
 from .version import __version__
-from .volume import ClassIndicators, Volume, field_slabs
+from .volume import ClassIndicators, Volume
 
 PROP_KEY = "volplot"
 #: Custom property that tags the camera and light volplot made (one each per scene).
@@ -57,7 +57,7 @@ def content_hash(volume: Volume) -> str:
         if isinstance(values, ClassIndicators) and values.labels is volume.data:
             h.update(repr(values.classes).encode())  # a function of the labels just hashed
             continue
-        for _, block in field_slabs(values):
+        for _, block in Volume(values, name=name).slabs():  # as vdb.to_grids reads it
             h.update(memoryview(block).cast("B"))
     return h.hexdigest()
 
@@ -200,12 +200,18 @@ def cycles_transfer(material):
 def colour_splits(material) -> tuple:
     """Where on the ramps' input a volplot material's chained colour ramps meet (() for
     one ramp): TransferFunction.tabulated's ``color_splits``."""
-    nodes = material.node_tree.nodes
-    out, p = [], 1
-    while f"volplot.color.piece{p}" in nodes:
-        out.append(float(nodes[f"volplot.color.piece{p}"].inputs[1].default_value))
-        p += 1
-    return tuple(out)
+    return tuple(b0 for _, b0, _ in _colour_pieces(material.node_tree.nodes)[1:])
+
+
+def _colour_pieces(nodes) -> list:
+    """(colour ramp node, b0, b1) of each chained colour ramp, in order: ramp p reads
+    [b0, b1] of the input (the Map Range ``volplot.color.piece{p}``); [] for one ramp."""
+    out = []
+    while f"volplot.color.piece{len(out)}" in nodes:
+        part = nodes[f"volplot.color.piece{len(out)}"]
+        b0, b1 = (float(part.inputs[k].default_value) for k in (1, 2))
+        out.append((nodes[f"volplot.{colour_ramp_name(len(out))}"], b0, b1))
+    return out
 
 
 def _read_colour(nodes):
@@ -213,13 +219,12 @@ def _read_colour(nodes):
     material's colour ramp, or of its chained ramps joined in order: each ramp's stops
     placed on its part of the input, held out to the part's ends as a ramp holds its end
     stops, a stop two neighbouring ramps share taken once."""
-    if "volplot.color.piece1" not in nodes:
+    pieces = _colour_pieces(nodes)
+    if len(pieces) < 2:
         return _read_ramp(nodes["volplot.color_ramp"], 3)
-    positions, colors, p = [], [], 0
-    while f"volplot.color.piece{p}" in nodes:
-        part = nodes[f"volplot.color.piece{p}"]
-        b0, b1 = (float(part.inputs[k].default_value) for k in (1, 2))
-        pos, col, interp = _read_ramp(nodes[f"volplot.{colour_ramp_name(p)}"], 3)
+    positions, colors = [], []
+    for ramp, b0, b1 in pieces:
+        pos, col, interp = _read_ramp(ramp, 3)
         u = list(b0 + pos * (b1 - b0))
         col = list(col)
         if pos[0] > 0:
@@ -230,7 +235,6 @@ def _read_colour(nodes):
             if not (positions and positions[-1] == ui and np.array_equal(colors[-1], c)):
                 positions.append(ui)
                 colors.append(np.asarray(c, float))
-        p += 1
     return np.array(positions), np.array(colors), interp
 
 

@@ -45,9 +45,9 @@ class Volume:
     time when written. ``fields`` holds extra named grids of the same shape (for example
     ``gradient_magnitude`` or a second quantity that drives colour), or of that shape
     plus a last axis of 3 (vector grids: a label map's class indicators, computed from the
-    labels when read). ``background`` is the
-    value of the field everywhere outside the array (the grid background): choose one the
-    transfer function makes transparent, such as −1000 for CT data in Hounsfield units.
+    labels when read). ``background`` is the value of the field everywhere outside the
+    array (the grid background): choose one the transfer function makes transparent, such
+    as −1000 for CT data in Hounsfield units.
     """
 
     data: Any
@@ -559,13 +559,6 @@ class ClassIndicators:
         for c, k in enumerate(self.classes):
             out[..., c] = labels == k
         return out
-
-
-def field_slabs(values):
-    """``(i0, block)`` C-contiguous float32 x-slabs of an extra field (an array or a lazy
-    source such as ClassIndicators)."""
-    for i0, block in _slabs(values, values.shape):
-        yield i0, np.require(block, np.float32, ["C"])
 
 
 def _slabs(a, shape, slab_bytes: int | None = None):
