@@ -218,13 +218,13 @@ def test_empty_space_skipping_workers_and_tiles_give_identical_images():
     for workers in (2, 3):
         assert np.array_equal(ref, raycast(vol, PAPER_TF, cam, workers=workers, tile=16))
     rc = Raycaster(vol, PAPER_TF)
-    reach, _ = rc.blocks
+    reach = rc.blocks.reach
     assert 0 < np.count_nonzero(reach) < reach.size  # the test exercises skipping
 
 
 def test_block_reach_is_a_lower_bound_on_the_distance_to_non_empty_blocks():
     rc = Raycaster(paper_volume(), PAPER_TF)
-    reach, (bx, by) = rc.blocks
+    reach, (bx, by) = rc.blocks.reach, rc.blocks.strides
     grid = reach.reshape(-1, bx // by, by).astype(int)
     near = np.argwhere(grid == 0)
     cells = np.argwhere(grid >= 0)
@@ -328,15 +328,15 @@ def test_workers_are_kept_between_renders_and_a_dead_one_is_replaced():
 def test_quad_pair_and_plain_grids_give_identical_images(monkeypatch, mode):
     """Grids up to _QUAD_BYTES gather corner quads, up to _PAIR_BYTES pairs, larger ones
     plain values: same numbers."""
-    from volplot import caster
+    from volplot.caster import sampling
 
     vol, cam = paper_volume(), paper_camera(40)
     quads = raycast(vol, PAPER_TF, cam, mode=mode)
-    monkeypatch.setattr(caster, "_QUAD_BYTES", 0)
+    monkeypatch.setattr(sampling, "_QUAD_BYTES", 0)
     rc = Raycaster(vol, PAPER_TF, mode=mode)
     assert rc.grid.dtype == np.complex64  # the pair layout
     assert np.array_equal(quads, rc.render(cam))
-    monkeypatch.setattr(caster, "_PAIR_BYTES", 0)
+    monkeypatch.setattr(sampling, "_PAIR_BYTES", 0)
     rc = Raycaster(vol, PAPER_TF, mode=mode)
     assert rc.grid.dtype == np.float32 and rc.grid.size == np.prod(np.add(vol.shape, 3))
     assert np.array_equal(quads, rc.render(cam))
@@ -346,17 +346,17 @@ def test_quad_pair_and_plain_grids_give_identical_images(monkeypatch, mode):
 def test_skipping_grid_built_in_chunks_is_the_one_built_whole(monkeypatch, shape):
     """The skipping grid's set-up, x-chunks of one block or of many (ragged ends, blocks
     past the data), gives the same reach as one chunk."""
-    from volplot import caster
+    from volplot.caster import skipping
 
     a = np.zeros(shape, np.float32)
     a[shape[0] // 3, shape[1] // 2, shape[2] // 4] = 1.0
     a[-1, 0, -1] = 0.8
     vol = volplot.Volume.from_array(a)
-    whole = Raycaster(vol, PAPER_TF).blocks[0]
+    whole = Raycaster(vol, PAPER_TF).blocks.reach
     assert 0 < np.count_nonzero(whole) < whole.size
-    for chunk in (1, 3 * 4 * caster._BLOCK * 64):
-        monkeypatch.setattr(caster, "_BLOCK_CHUNK_BYTES", chunk)
-        assert np.array_equal(Raycaster(vol, PAPER_TF).blocks[0], whole)
+    for chunk in (1, 3 * 4 * skipping.BLOCK * 64):
+        monkeypatch.setattr(skipping, "_BLOCK_CHUNK_BYTES", chunk)
+        assert np.array_equal(Raycaster(vol, PAPER_TF).blocks.reach, whole)
 
 
 @pytest.mark.parametrize("projection", ["PERSP", "ORTHO"])
@@ -365,7 +365,7 @@ def test_pixel_coverage_is_conservative_and_culls_rays(projection):
     every pixel the full march colours is covered, and some box-hitting pixels are not."""
     vol, cam = paper_volume(48), paper_camera(64, projection)
     rc = Raycaster(vol, PAPER_TF)
-    seen = rc._coverage(cam)
+    seen = rc.blocks.coverage(cam)
     full = raycast(vol, PAPER_TF, cam, empty_space_skipping=False, background=(0.2, 0.3, 0.4))
     assert np.all(seen[full[..., 3].ravel() > 0])
     hits = raycast(vol, FakeTF(k=1.0), cam, empty_space_skipping=False)[..., 3].ravel() > 0
@@ -377,6 +377,6 @@ def test_a_camera_inside_the_volume_renders_without_coverage():
     vol = paper_volume(48)
     cam = Camera(position=(0.3, -0.2, 0.1), target=(1.0, 1.0, 1.0), resolution=(24, 24))
     rc = Raycaster(vol, PAPER_TF)
-    assert rc._coverage(cam) is None  # boxes reach behind the near plane
+    assert rc.blocks.coverage(cam) is None  # boxes reach behind the near plane
     assert np.array_equal(raycast(vol, PAPER_TF, cam, empty_space_skipping=False),
                           rc.render(cam))

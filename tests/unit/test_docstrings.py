@@ -7,8 +7,10 @@ import pytest
 
 MODULES = ["volume", "vdb", "expression", "gridfunc", "transfer", "datastats", "colormaps",
            "colorspace", "opacity", "presets", "ramp_fit", "material", "camera", "caster",
+           "caster.raycaster",
            "metrics", "pixel_filter", "render_settings", "vtk_peer", "readers", "atomic",
-           "file_checks", "module_alias", "provenance", "framing", "quiet", "figure.colorbar",
+           "file_checks", "module_alias", "provenance", "provenance.inputs",
+           "provenance.recipe", "framing", "quiet", "figure.colorbar",
            "figure.overlays", "figure.layout", "look", "frames.jobs", "progress", "figure.deep"]
 
 

@@ -828,7 +828,7 @@ def test_empty_space_skipping_is_bit_identical_to_marching_every_step(vol, tf, d
 def test_a_culled_volume_with_skipping_renders_as_the_full_one_marched(vol, data):
     """Both kinds of empty-space skipping at once: culling.cull (voxels whose neighbourhood
     the TF hides set to the background, for Cycles) and the caster's block skipping."""
-    # The caster's σ table spans the values a sample can take (caster._sample_range: data
+    # The caster's σ table spans the values a sample can take (caster.sampling.sample_range: data
     # and background) in lut_size − 1 = 4095 entries; culling leaves one Cycles table cell
     # (1/255 of the TF's range) between the hidden interval and the first visible value. A
     # hidden sample interpolates two zero entries only if the table is as fine as that cell

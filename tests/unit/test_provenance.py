@@ -63,8 +63,10 @@ def volume_file(tmp_path):
 
 
 def test_the_examples_in_the_docstrings_run():
-    result = doctest.testmod(provenance, optionflags=doctest.ELLIPSIS)
-    assert result.failed == 0 and result.attempted > 5
+    modules = [provenance, provenance.inputs, provenance.recipe]
+    results = [doctest.testmod(m, optionflags=doctest.ELLIPSIS) for m in modules]
+    assert all(r.failed == 0 for r in results)
+    assert all(r.attempted > 0 for r in results) and sum(r.attempted for r in results) > 5
 
 
 def test_a_recipe_round_trips_through_its_sidecar(tmp_path, volume_file):
@@ -439,7 +441,7 @@ def test_unreadable_sidecars_name_the_file(tmp_path):
         read_sidecar(tmp_path / "missing.png")
     png = _png(tmp_path)
     data = bytearray(png.read_bytes())
-    chunk = provenance._png_chunk(b"tEXt", b"volplot\0{not json")
+    chunk = provenance.embedded._png_chunk(b"tEXt", b"volplot\0{not json")
     at = data.index(b"IDAT") - 4
     png.write_bytes(bytes(data[:at]) + chunk + bytes(data[at:]))
     with pytest.raises(ProvenanceError, match="'volplot' text chunk of .*plot.png is not valid"):
@@ -447,8 +449,9 @@ def test_unreadable_sidecars_name_the_file(tmp_path):
 
 
 def test_the_validation_tables_cover_every_camera_and_render_field():
-    assert set(provenance._CAMERA) == {f.name for f in dataclasses.fields(Camera)}
-    assert set(provenance._RENDER) == {f.name for f in dataclasses.fields(RenderSettings)}
+    schema = provenance.schema
+    assert set(schema.CAMERA_FIELDS) == {f.name for f in dataclasses.fields(Camera)}
+    assert set(schema.RENDER_FIELDS) == {f.name for f in dataclasses.fields(RenderSettings)}
 
 
 def test_versions_reads_blender_only_when_it_is_already_imported(monkeypatch):

@@ -1,0 +1,94 @@
+"""The caster's trilinear sampling: the padded grid laid out so that one gather fetches
+several corners, and linear lookup tables."""
+
+from __future__ import annotations
+
+import numpy as np
+
+_QUAD_BYTES = 2**30  # largest grid stored as corner quads (16 bytes per padded voxel)
+_PAIR_BYTES = 2**32  # largest stored as corner pairs (8 bytes); above, plain float32 (4)
+
+
+def corner_grid(data, background=0.0):
+    """Grid padded with the background (1 layer low, 2 high) and flattened so that one gather
+    fetches several trilinear corners: complex128 quads (v[j, k], v[j, k + 1], v[j + 1, k],
+    v[j + 1, k + 1]) of float32, two gathers per sample, up to ``_QUAD_BYTES``; then half
+    the memory as complex64 pairs (v[k], v[k + 1]), four gathers, up to ``_PAIR_BYTES``;
+    above that (1024³ and up) the padded float32 values themselves, eight gathers."""
+    n = np.array(data.shape)
+    padded = np.full(tuple(n + 3), background, np.float32)
+    padded[1:n[0] + 1, 1:n[1] + 1, 1:n[2] + 1] = data
+    flat = padded.ravel()
+    sy = int(n[2] + 3)
+    strides = (int((n[1] + 3) * sy), sy)
+    if 16 * flat.size <= _QUAD_BYTES:
+        quads = np.zeros((flat.size, 4), np.float32)
+        for c, off in enumerate((0, 1, sy, sy + 1)):
+            quads[:flat.size - off, c] = flat[off:]
+        return quads.view(np.complex128).ravel(), strides
+    if 8 * flat.size > _PAIR_BYTES:
+        return flat, strides
+    pairs = np.zeros(flat.size, np.complex64)
+    pairs.real = flat
+    pairs.imag[:-1] = flat[1:]
+    return pairs, strides
+
+
+def trilinear(grid, strides, i, frac):
+    """Trilinear values of a :func:`corner_grid` at cells i (3, N) and fractions frac."""
+    sx, sy = strides
+    fx, fy, fz = frac
+    base = i[0] * sx
+    base += i[1] * sy
+    base += i[2]
+    if grid.dtype == np.complex128:  # quads: one gather per x plane
+        planes = [grid.take(b, mode="clip").view(np.float32).reshape(-1, 4).T
+                  for b in (base, base + sx)]
+    elif grid.dtype == np.float32:  # plain values: four gathers per x plane
+        planes = [[grid.take(b + o, mode="clip") for o in (0, 1, sy, sy + 1)]
+                  for b in (base, base + sx)]
+    else:  # pairs: two gathers per x plane
+        planes = []
+        for b in (base, base + sx):
+            lo, hi = grid.take(b, mode="clip"), grid.take(b + sy, mode="clip")
+            planes.append((lo.real, lo.imag, hi.real, hi.imag))
+    out = []
+    for a, b, c, d in planes:  # z, then y, within each x plane
+        b = b - a
+        b *= fz
+        b += a
+        d = d - c
+        d *= fz
+        d += c
+        d -= b
+        d *= fy
+        d += b
+        out.append(d)
+    c0, c1 = out
+    c1 -= c0
+    c1 *= fx
+    c1 += c0
+    return c1
+
+
+def rows(*quantities):
+    """A lookup table (C, n) float32 with one row per quantity."""
+    return np.ascontiguousarray(np.stack(quantities), np.float32)
+
+
+def lerp_rows(table, j, f):
+    """Each row of ``table`` linear between entries j and j + 1 (the last entry repeats):
+    (C, N)."""
+    lo = table.take(j, axis=1)
+    out = table.take(j + 1, axis=1, mode="clip")
+    out -= lo
+    out *= f
+    out += lo
+    return out
+
+def sample_range(data, background=0.0):
+    """Values a trilinear sample can take: the data range and the background."""
+    lo = min(float(np.min(data)), background)
+    hi = max(float(np.max(data)), background)
+    return lo, hi
+
