@@ -36,6 +36,10 @@ _FINE = 16
 MAX_VOXELS = 512**3
 #: Float32 bytes of the x-steps in which the culled voxels are counted (and masked whole).
 STEP_BYTES = 16 * 2**20
+#: The share of the voxels culling must set to the background for a plot to write the
+#: culled grid: Cycles saves at most the leaves culling empties, and the second grid costs
+#: about one more OpenVDB write (the default look of the paper's function culls 0.3 %).
+WORTH_CULLING = 1 / 8
 
 
 def hidden_interval(tf, background: float, window=(0.0, 1.0)) -> tuple[float, float] | None:
@@ -84,9 +88,10 @@ def hidden_interval(tf, background: float, window=(0.0, 1.0)) -> tuple[float, fl
     return lo, hi
 
 
-def cull(volume: Volume, interval) -> Volume:
+def cull(volume: Volume, interval, min_fraction: float = 0.0) -> Volume:
     """The volume with every voxel whose 3×3×3 neighbourhood lies in ``interval`` set to the
-    background (extra fields to theirs, 0); the volume itself when nothing would change.
+    background (extra fields to theirs, 0); the volume itself when nothing would change, or
+    fewer than ``min_fraction`` of its voxels (scene: WORTH_CULLING).
     The culled values are computed slab by slab whenever they are read (``CulledArray``):
     a culled copy of a large grid is never held whole beside the original (extra fields,
     read as arrays by the caster, are culled whole)."""
@@ -95,7 +100,7 @@ def cull(volume: Volume, interval) -> Volume:
         return volume
     data = CulledArray(volume.data, volume.shape, interval, volume.background)
     culled = data.count()
-    if not culled:
+    if not culled or culled < min_fraction * np.prod(volume.shape, dtype=np.float64):
         return volume
     hidden = data.hidden() if volume.fields else None
     fields = {k: np.where(hidden, np.zeros((), np.asarray(v).dtype), v)

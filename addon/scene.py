@@ -553,7 +553,8 @@ def _hidden(material, background: float):
 
 
 def _culled_file(volume: Volume, hidden, source: Path) -> Path | None:
-    """The grid file of the culled volume, or None when culling removes nothing. It is
+    """The grid file of the culled volume, or None when culling would set fewer than
+    culling.WORTH_CULLING of the voxels to the background (Cycles reads the full grid). It is
     named by the full grid's file (its content hash) and the interval, so a plot of the
     same data with the same hidden values reuses it without culling again."""
     interval = json.dumps(culling.interval_to_json(hidden)).encode()
@@ -562,7 +563,7 @@ def _culled_file(volume: Volume, hidden, source: Path) -> Path | None:
     done = source.parent / f"{volume.name}-{key}.vdb"
     if done.exists():
         return done
-    culled = culling.cull(volume, hidden)
+    culled = culling.cull(volume, hidden, culling.WORTH_CULLING)
     return None if culled is volume else grid_file(culled, source.parent, key=key)
 
 

@@ -3,11 +3,13 @@
 Each size runs in a fresh process on the paper's function sampled into an in-memory
 float32 array, with an empty grid cache: ``volplot.plot`` (default look, framing, the grid
 and its culled copy written for Blender), optionally ``Plot.check`` at 512² (``--check``),
-the same plot with ``cull=False`` into an empty cache (one grid written), and last the
+the same plot with ``cull=False`` into an empty cache (one grid written), the paper's look
+(clear below 180/255 of the maximum, which culls most voxels: two grids), and last the
 bare OpenVDB write of the same array (``FloatGrid.copyFromArray`` + ``write``, the
 baseline). Peak RSS is the kernel's high-water mark after each
 phase; the bare write's peak comes from a process of its own (array and bare write only).
-Prints, per size: seconds and the ratio to the bare write; the peak RSS of the bare write
+Prints, per size: seconds and the ratio to the bare write (and how many grids the default
+plot wrote); the peak RSS of the bare write
 and of plot() in MiB and as multiples of the array; with ``--check``, the check's seconds,
 RMSE and peak; with ``--hdf5``, plot() of the same values read lazily from an HDF5 file
 and its peak beyond the OpenVDB tree; then the exponents of time and RSS against the
@@ -82,6 +84,7 @@ def _child(n: int, mode: str, check: bool) -> dict:
     p = volplot.plot(vol, resolution=(512, 512), empty=True)
     out["plot"] = time.perf_counter() - t0
     out["plot_rss_mib"] = peak_mib()
+    out["grids"] = len(os.listdir(os.path.join(os.environ["VOLPLOT_CACHE"], "vdb")))
     if check:
         t0 = time.perf_counter()
         out["rmse"] = p.check().rmse
@@ -91,6 +94,11 @@ def _child(n: int, mode: str, check: bool) -> dict:
     t0 = time.perf_counter()
     volplot.plot(vol, resolution=(512, 512), empty=True, cull=False, name="uncull")
     out["uncull"] = time.perf_counter() - t0
+    fresh_cache()  # the paper's look (clear below 180/255 of the maximum): a culled grid too
+    t0 = time.perf_counter()
+    volplot.plot(vol, resolution=(512, 512), empty=True, name="paper",
+                 opacity_from=180 / 255 * vol.value_range[1])
+    out["paper"] = time.perf_counter() - t0
     out["bare"] = bare()
     return out
 
@@ -119,8 +127,8 @@ def main() -> None:
         print(json.dumps(_child(args.child, args.mode, args.check)))
         return
     rows = []
-    print(f"{'size':>6} {'bare s':>7} {'plot s':>7} {'× bare':>6} {'no cull':>7} {'× bare':>6} "
-          f"{'bare RSS':>9} {'× array':>7} "
+    print(f"{'size':>6} {'bare s':>7} {'plot s':>7} {'× bare':>6} {'grids':>5} {'no cull':>7} "
+          f"{'× bare':>6} {'paper TF':>8} {'× bare':>6} {'bare RSS':>9} {'× array':>7} "
           f"{'plot RSS':>9} {'× array':>7}"
           + ("  check s  RMSE     check RSS × array" if args.check else ""))
     for n in args.sizes:
@@ -131,7 +139,8 @@ def main() -> None:
         rows.append(r)
         a = r["array_mib"]
         line = (f"{n:>5}³ {r['bare']:7.2f} {r['plot']:7.2f} {r['plot'] / r['bare']:6.1f} "
-                f"{r['uncull']:7.2f} {r['uncull'] / r['bare']:6.1f} "
+                f"{r['grids']:>5} {r['uncull']:7.2f} {r['uncull'] / r['bare']:6.1f} "
+                f"{r['paper']:8.2f} {r['paper'] / r['bare']:6.1f} "
                 f"{r['bare_rss_mib']:8.0f}M {r['bare_rss_mib'] / a:7.2f} "
                 f"{r['plot_rss_mib']:8.0f}M {r['plot_rss_mib'] / a:7.2f}")
         if args.check:

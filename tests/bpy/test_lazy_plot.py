@@ -33,7 +33,7 @@ def test_plot_reads_a_lazy_source_a_few_planes_at_a_time(empty_scene, tmp_path, 
 
     monkeypatch.setattr(_common.LazyArray, "__getitem__", counted)
     volume = volplot.load(tmp_path / "f.h5")
-    p = volplot.plot(volume, resolution=(32, 32))
+    p = volplot.plot(volume, resolution=(32, 32), opacity_from=0.5)  # hides most: culled
     assert planes and max(planes) <= 8 + 2, max(planes)  # a shell slab and its neighbours
     assert "culled" in p.object.data.filepath  # the culled grid was written from the source
     np.testing.assert_array_equal(volplot.read_vdb(grid_path(p.object)).data, values)

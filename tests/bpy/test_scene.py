@@ -1,5 +1,8 @@
 """Scene building: the material recipe, read-back, presets, binding checks, in-place updates."""
 
+import json
+from pathlib import Path
+
 import bpy
 import numpy as np
 import pytest
@@ -150,6 +153,18 @@ def test_grid_file_is_reused_by_content(empty_scene, tmp_path, monkeypatch):
     assert len(list((tmp_path / "vdb").glob("*.vdb"))) == 4
     add_to_scene(blob(20), TFS["viridis-threshold"], name="d", cull=False)
     assert len(list((tmp_path / "vdb").glob("*.vdb"))) == 4
+
+
+def test_a_plot_whose_tf_hides_little_writes_one_grid(empty_scene, tmp_path, monkeypatch):
+    """The default look of the paper's function culls under 1 % of the voxels: Cycles reads
+    the full grid, and no culled copy is written (it would cost a second write)."""
+    monkeypatch.setenv("VOLPLOT_CACHE", str(tmp_path))
+    vol = volplot.Volume.from_expression("x**2 + y**2 + z**2 - x**4 - y**4 - z**4",
+                                         ((-1, 1),) * 3, (32, 32, 32))
+    p = volplot.plot(vol, resolution=(16, 16), empty=True)
+    meta = json.loads(p.object["volplot"])
+    assert meta["culled"] is None and p.object.data.filepath == meta["file"]
+    assert [f.name for f in (tmp_path / "vdb").glob("*.vdb")] == [Path(meta["file"]).name]
 
 
 def test_misspelt_grid_name_raises(empty_scene):

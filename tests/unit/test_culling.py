@@ -100,6 +100,21 @@ def test_culling_a_visible_voxel_would_change_the_image():
     assert np.abs(img[0] - img[1]).max() > 1e-3
 
 
+def test_culling_too_few_voxels_for_a_grid_of_their_own_returns_the_volume():
+    """The default look of the paper's function hides a thin layer only (under 1 %): not
+    worth a second grid for Cycles (scene passes WORTH_CULLING); a threshold hides most."""
+    from volplot.culling import WORTH_CULLING
+    from volplot.look import default_transfer_function
+
+    vol = volplot.Volume.from_expression(PAPER, ((-1, 1),) * 3, (32, 32, 32))
+    hidden = hidden_interval(default_transfer_function(vol).tabulated(), vol.background)
+    few = cull(vol, hidden)
+    assert few is not vol and 0 < few.provenance["culled"]["voxels"] < 0.01 * vol.data.size
+    assert cull(vol, hidden, WORTH_CULLING) is vol
+    hidden = hidden_interval(threshold(0.7, vmax=0.75).tabulated(), vol.background)
+    assert cull(vol, hidden, WORTH_CULLING) is not vol
+
+
 def test_nothing_to_cull_returns_the_volume():
     vol = volplot.Volume.from_expression("x + 2", ((-1, 1),) * 3, (8, 8, 8))  # all visible
     assert cull(vol, hidden_interval(threshold(), 0.0)) is vol
