@@ -57,6 +57,10 @@ def is_figure(output: Path, figure: dict) -> bool:
     return suffix in (".pdf", ".svg") or wants
 
 
+#: The name of the volume a job renders in its scratch scene.
+SCRATCH_NAME = "volplot job"
+
+
 def run(recipe: provenance.Recipe, output, volume=None, check: bool = False,
         sidecar_folder=None, volumes=None) -> JobResult:
     """Make ``output`` from ``recipe`` (``volume``: the input already read, else it is read
@@ -136,8 +140,11 @@ def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check
     titles = list(own.get("titles") or [])
     panels, seconds, comparison = [], 0.0, None
     with scratch():  # a scene of the job's own, removed afterwards
+        # its own name: Cycles' sampling depends on the volume data-block's name, which
+        # Blender suffixes when the file holds another of that name (the user's plot)
         p = plot(volume, cmap=tf, resolution=cameras[0].resolution, empty=True,
-                 unit_distance=tf.unit_distance, clip_planes=planes, clip_box=clip_box)
+                 unit_distance=tf.unit_distance, clip_planes=planes, clip_box=clip_box,
+                 name=SCRATCH_NAME)
         for k, camera in enumerate(cameras):
             set_camera(camera, p.scene)
             p.camera = camera
@@ -165,26 +172,42 @@ def clip_planes(planes) -> tuple:
 def recipe_for(source, volume, tf, cameras, settings, figure: dict, folder,
                reader_options=None) -> provenance.Recipe:
     """The recipe of an output in ``folder``: ``source`` is the expression or path the
-    volume was read from (None: the file in the volume's provenance, else the array
-    itself, which makes a recipe that cannot be remade); several ``cameras`` become
-    ``figure["panels"]``."""
-    import dataclasses
-
+    volume was read from (None: the file or the expression in the volume's provenance, else
+    the array itself, which makes a recipe that cannot be remade); several ``cameras``
+    become ``figure["panels"]``."""
     options = dict(reader_options or {})
     inp = volume.provenance if source is None else {}
     if source is None and inp.get("source") == "file":
         source = inp["file"]
-    if source is None:
+    if source is None and _as_sampled(volume):
+        described = provenance.describe_input(inp["expression"], folder, bounds=inp["bounds"],
+                                              shape=volume.shape, **inp["options"])
+    elif source is None:
         described = provenance.describe_input(volume, folder)
     elif isinstance(source, str) and not names_file(source):
         described = provenance.describe_input(source, folder, **options)
     else:
         described = provenance.describe_input(source, folder,
                                               frame=volume.provenance.get("frame"), **options)
+    return provenance.Recipe(described, tf, cameras[0], settings, _with_panels(figure, cameras))
+
+
+def _with_panels(figure: dict, cameras) -> dict:
+    """A figure's layout with its panels' cameras when there are several."""
+    import dataclasses
+
     figure = dict(figure)
     if len(cameras) > 1:
         figure["panels"] = [dataclasses.asdict(c) for c in cameras]
-    return provenance.Recipe(described, tf, cameras[0], settings, figure)
+    return figure
+
+
+def _as_sampled(volume) -> bool:
+    """Whether ``volume`` is an expression's samples as Volume.from_expression made them
+    (not downsampled, no fields added), so that the expression remakes it."""
+    p = volume.provenance
+    return (p.get("source") == "expression" and "options" in p and "downsampled" not in p
+            and not volume.fields)
 
 
 def names_file(text) -> bool:

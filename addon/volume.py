@@ -177,8 +177,9 @@ class Volume:
         from .gridfunc import evaluate_on_grid
 
         values = evaluate_on_grid(compile_expression(text), bounds, shape)
-        return cls._from_samples(values, bounds, {"source": "expression", "expression": text},
-                                 name, units, **kw)
+        how = {"source": "expression", "expression": text,
+               "options": {"name": name, "units": units, **kw}}  # what remakes it
+        return cls._from_samples(values, bounds, how, name, units, **kw)
 
     @classmethod
     def _from_samples(cls, values, bounds, how, name, units, **kw) -> Volume:

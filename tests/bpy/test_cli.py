@@ -9,6 +9,7 @@ from PIL import Image
 import volplot
 from volplot.plotting import Plot
 from volplot.provenance import read_sidecar
+from volplot.provenance import sidecar_path as recipe_path
 
 
 def test_demo_writes_the_figure(tmp_path):
@@ -27,6 +28,12 @@ def test_demo_writes_the_figure(tmp_path):
     rows, cols = np.nonzero(dark)
     panel = img[rows.min():rows.max() + 1, cols.min():cols.max() + 1]
     assert panel.shape[0] > h / 3 and panel.max() > 100  # the lobes on black
+    # the sidecar remakes it: the expression is the input, not an in-memory array
+    assert recipe.remakeable and recipe.input["shape"] == [24, 24, 24]
+    again = tmp_path / "again.png"
+    proc = run("render", "--from", str(recipe_path(out)), "-o", str(again))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    np.testing.assert_array_equal(np.asarray(Image.open(again).convert("RGB")), img)
 
 
 def test_check_an_expression_prints_the_comparison(tmp_path):

@@ -150,7 +150,11 @@ def test_plot_figure_in_one_call_leaves_the_scene_alone(empty_scene, tmp_path):
     root = ET.parse(result.output).getroot()
     texts = ["".join(t.itertext()) for t in root.iter() if t.tag.endswith("text")]
     assert {"a", "b", "c", "density", "← x"} <= set(texts) | {t[:3] for t in texts}
-    assert not read_sidecar(result.output).remakeable  # an expression sampled in memory
+    recipe = read_sidecar(result.output)  # the expression, not the samples, is the input
+    assert recipe.remakeable and recipe.input["expression"] == "exp(-4*(x*x + 2*y*y + 3*z*z))"
+    from volplot.render_job import load_input
+
+    np.testing.assert_array_equal(load_input(recipe, tmp_path).array(), p.volume.array())
 
 
 def test_convert_writes_the_grid_that_reads_back(nifti, tmp_path):
