@@ -6,7 +6,8 @@ grows as the square of the step (measured on the fidelity scenes, tests/bpy/test
 one-voxel fall-off: RMSE 5e-3 at step rate 1), smooth ones do not (a Gaussian: 1.3e-5).
 So a check first renders the scene small (``PILOT_SIDE`` pixels) at step rates 1 and ½; the
 two differ by about ¾ of the error at rate 1, which then scales as rate². The check uses
-the coarsest of ``RATES`` whose predicted error is within ``BUDGET``; ¼ when none is.
+the coarsest of ``RATES`` whose predicted error is within ``BUDGET``; ⅛ when none is (an
+opaque surface: there the error falls only in proportion to the step).
 
 The reference caster, the judge, gets the same treatment with a tighter budget: pilots at
 ½ and ¼ voxel predict its midpoint-rule error (also ∝ step²), and it marches the coarsest
@@ -17,8 +18,9 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Step rates a check may use, coarsest first (in voxels per step).
-RATES = (1.0, 0.5, 0.25)
+#: Step rates a check may use, coarsest first (in voxels per step); the finest is for
+#: surfaces the transfer function makes opaque, where the error falls only as the step.
+RATES = (1.0, 0.5, 0.25, 0.125)
 #: The largest RMSE (linear units) a check's own step may add: a third of the smooth-scene
 #: agreement the fidelity tests hold Cycles to (1e-4).
 BUDGET = 3e-5

@@ -87,7 +87,18 @@ def check(args) -> int:
             for path in save_comparison(cycles, reference, args.save, p.object.name):
                 print(f"  wrote {path}")
         worst = max(worst, c.rmse)
-    return 1 if worst > args.tolerance else 0
+    return _verdict("volplot check", worst, args.tolerance)
+
+
+def _verdict(command: str, rmse: float, tolerance: float) -> int:
+    """Say whether a check passed its tolerance; its exit status (1: failed)."""
+    if rmse > tolerance:
+        print(f"{command}: FAILED: the RMSE {rmse:.3g} exceeds --tolerance {tolerance:g}, the "
+              "largest that passes (docs/rendering.md, 'The reference caster')",
+              file=sys.stderr)
+        return 1
+    print(f"{command}: passed: RMSE {rmse:.3g} ≤ --tolerance {tolerance:g}")
+    return 0
 
 
 def render(args) -> int:
@@ -106,7 +117,7 @@ def render(args) -> int:
           f"({result.seconds:.1f} s Cycles)")
     if result.check is not None:
         print(result.check)
-        return 1 if result.check.rmse > args.tolerance else 0
+        return _verdict("volplot render", result.check.rmse, args.tolerance)
     return 0
 
 
@@ -279,18 +290,10 @@ def _transfer_function(args, volume):
 
     if args.tf:
         return TransferFunction.from_json(Path(args.tf))
-    if args.labels or volume.is_labels:
-        from .label_maps import label_transfer_function
+    from .plotting import transfer_function_for
 
-        return label_transfer_function(volume)
-    from .data_summary import robust_range, summarize, threshold
-
-    summary = summarize(volume)  # percentiles of the non-background, as plot() takes them
-    vmin, vmax = args.clim if args.clim else robust_range(summary)
-    below = threshold(volume, _value_or_percent(args.opacity_from), summary)
-    return TransferFunction.from_colormap(args.cmap, vmin=vmin, vmax=vmax,
-                                          opacity=args.opacity, opacity_from=below,
-                                          data=volume.array())
+    return transfer_function_for(volume, args.cmap, args.opacity,
+                                 _value_or_percent(args.opacity_from), args.clim)
 
 
 def _value_or_percent(text):
@@ -380,7 +383,7 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--voxels", type=int, default=48)
     c.add_argument("--size", type=int, default=64)
     c.add_argument("--cmap", default="viridis")
-    c.add_argument("--opacity", default="linear")
+    c.add_argument("--opacity", help="opacity preset (default: the default look, as plot())")
     c.add_argument("--view", default="iso")
     c.add_argument("--projection", default="PERSP", choices=["PERSP", "ORTHO"])
     c.add_argument("--step", type=float, default=None,
@@ -466,7 +469,8 @@ def _job_arguments(r) -> None:
     tf.add_argument("--tf", help="a transfer function JSON file (TransferFunction.to_json)")
     tf.add_argument("--clim", type=float, nargs=2, metavar=("LO", "HI"),
                     help="value range (default: 1st to 99th percentile)")
-    tf.add_argument("--opacity", default="linear", help="opacity preset (default linear)")
+    tf.add_argument("--opacity", help="opacity preset (default: volplot's default look, "
+                    "as plot() gives it: clear at the low end, rising as t³)")
     tf.add_argument("--opacity-from", metavar="VALUE|P%",
                     help="transparent below this value or percentile, e.g. 60%%")
     tf.add_argument("--labels", action="store_true", help="the file is a label map")

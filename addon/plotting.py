@@ -319,7 +319,7 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
     volume = as_volume(source, bounds=bounds, shape=shape, frame=frame, **volume_options)
     check_clip_box(clip_box, volume)
     clip_planes = check_clip_planes(clip_planes)
-    tf = _transfer_function(volume, cmap, opacity, opacity_from, clim, unit_distance)
+    tf = transfer_function_for(volume, cmap, opacity, opacity_from, clim, unit_distance)
     volume = label_maps.reconcile(volume, tf)
     volume = with_required_fields(volume, tf)
     ud = float(unit_distance or tf.unit_distance or volume.default_unit_distance)
@@ -382,8 +382,12 @@ def frame_object(obj, view: str = "figure", projection: str = "PERSP", scene=Non
     return camera
 
 
-def _transfer_function(volume: Volume, cmap, opacity, opacity_from, clim,
-                       unit_distance) -> TransferFunction:
+def transfer_function_for(volume: Volume, cmap, opacity=None, opacity_from=None, clim=None,
+                          unit_distance=None) -> TransferFunction:
+    """The transfer function ``plot`` (and the command line) gives ``volume`` from its
+    classification arguments: ``cmap`` itself when it is one; a label map's palette; else
+    ``cmap`` over ``clim`` (default: the robust range of the non-background values) with
+    the ``opacity`` preset, or without one the default look (volplot.look)."""
     if isinstance(cmap, TransferFunction):
         return cmap
     if volume.is_labels and opacity is None and clim is None:

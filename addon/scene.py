@@ -652,8 +652,10 @@ def _domain_box(volume: Volume, tf):
         return None
     warnings.warn(
         f"the transfer function gives the grid background ({volume.background:g}) opacity "
-        f"{alpha:.3g}, so the volume's faces show a skin of it; pass background=<a value "
-        "with zero opacity> to Volume.from_array (for example -1000 for CT in HU)",
+        f"{alpha:.3g}, so the volume's faces show as a translucent skin a voxel thick; to "
+        "hide it, make the transfer function clear there (clim= or opacity_from= above it; "
+        "--clim, --opacity-from) or give the volume a background it hides (background= of "
+        "plot, Volume.from_array or Volume.from_expression; -1000 for CT in HU)",
         stacklevel=3)
     return support
 

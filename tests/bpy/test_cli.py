@@ -43,7 +43,22 @@ def test_check_an_expression_prints_the_comparison(tmp_path):
     assert "rmse" in proc.stdout and (tmp_path / "density_diff.png").exists()
     line = next(ln for ln in proc.stdout.splitlines() if ln.split()[:1] == ["rmse"])
     rmse = float(line.split()[-1])
-    assert rmse < 1e-3
+    assert rmse < 1e-3 and "volplot check: passed" in proc.stdout
+    proc = run("check", "exp(-8*(x*x + y*y + z*z))", "--voxels", "24", "--size", "32",
+               "--tolerance", "1e-12")
+    assert proc.returncode == 1
+    assert "FAILED" in proc.stderr and "exceeds --tolerance 1e-12" in proc.stderr
+
+
+def test_the_command_line_gives_the_default_look_of_plot(tmp_path):
+    expression = "exp(-4*(x*x + y*y + z*z))"
+    out = tmp_path / "r.png"
+    proc = run("render", expression, "--voxels", "16", "--size", "16x16", "--samples", "1",
+               "-o", str(out))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    p = volplot.plot(expression, shape=(16, 16, 16), resolution=(16, 16), empty=True)
+    assert read_sidecar(out).transfer().isclose(p.tf)
+    assert p.tf.unit_distance > p.volume.default_unit_distance  # the default look's
 
 
 def test_check_a_saved_blend(empty_scene, tmp_path):

@@ -17,7 +17,7 @@ def test_errors_scale_as_the_square_of_the_step():
     coarse = np.zeros((4, 4, 4))
     fine = coarse + 3e-5  # the pilots differ by 3e-5: E(1) = 4e-5, E(½) = 1e-5, E(¼) = 2.5e-6
     errors = check_step.predicted_errors(coarse, fine)
-    assert errors == pytest.approx({1.0: 4e-5, 0.5: 1e-5, 0.25: 2.5e-6})
+    assert errors == pytest.approx({1.0: 4e-5, 0.5: 1e-5, 0.25: 2.5e-6, 0.125: 6.25e-7})
     assert check_step.choose(errors) == 0.5  # the budget is 3e-5
     assert check_step.choose({1.0: 1.0, 0.5: 0.5, 0.25: 0.1}) == 0.25  # the finest if none
     ref = check_step.predicted_errors(coarse, coarse + 6e-5, check_step.REFERENCE_STEPS)
