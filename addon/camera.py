@@ -334,9 +334,24 @@ class Camera:
         >>> bool(((px > 0) & (px < 511) & (py > 0) & (py < 511)).all())
         True
         """
-        d, up = _view(view)
-        return _fit(bounds, [_unit(d, "view")], up, projection, margin, resolution, lens,
-                    intrinsics, points)[0]
+        return cls.frame_views(bounds, [view], projection, margin, resolution, lens, points,
+                               **intrinsics)[0]
+
+    @classmethod
+    def frame_views(cls, bounds, views, projection: str = "ORTHO", margin: float = 0.05,
+                    resolution=(512, 512), lens: float = 50.0, points=None,
+                    **intrinsics) -> list[Camera]:
+        """:meth:`frame` from each of ``views``, all at one scale (the largest any view
+        needs): a length is as long in every panel of a figure, so one scale bar holds for
+        all of them.
+
+        >>> a, b = Camera.frame_views(((0, 0, 0), (4, 1, 1)), ["+x", "+y"])
+        >>> a.ortho_scale == b.ortho_scale
+        True
+        """
+        looks = [_view(v) for v in views]
+        return _fit(bounds, [_unit(d, "view") for d, _ in looks], [up for _, up in looks],
+                    projection, margin, resolution, lens, intrinsics, points)
 
 
 def turntable(camera_or_bounds, n_frames: int, axis: str = "z", **frame_kwargs) -> list[Camera]:

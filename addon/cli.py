@@ -149,8 +149,8 @@ def _job(args, out: Path, volume=None):
     volume = label_maps.reconcile(volume, tf)
     size = _size(args.size)
     views = args.views.split(",") if args.views else [args.view]
-    cameras = [framing.frame(volume, tf, view=v, projection=args.projection, resolution=size,
-                             margin=0.14 if args.axes else 0.05) for v in views]
+    cameras = framing.frame_views(volume, tf, views, projection=args.projection,
+                                  resolution=size, margin=0.14 if args.axes else 0.05)
     settings = preset(args.preset, samples=args.samples,
                       background=_background(args.background))
     figure = {"colorbar": args.colorbar, "scalebar": "first" if args.scalebar and

@@ -36,13 +36,22 @@ def frame(volume, tf=None, view="figure", projection="PERSP", margin=0.05,
           resolution=(512, 512), clip_planes=(), clip_box=None, fit="visible") -> Camera:
     """The camera that shows what ``tf`` shows of ``volume`` inside the clipping
     (``fit="visible"``) or the whole grid (``fit="grid"``) from ``view``."""
+    return frame_views(volume, tf, [view], projection, margin, resolution, clip_planes,
+                       clip_box, fit)[0]
+
+
+def frame_views(volume, tf=None, views=("figure",), projection="PERSP", margin=0.05,
+                resolution=(512, 512), clip_planes=(), clip_box=None,
+                fit="visible") -> list[Camera]:
+    """:func:`frame` from each of ``views``, all at one scale (Camera.frame_views): the
+    panels of a figure share their scale bar."""
     if fit not in FITS:
         raise CameraError(f"fit={fit!r}: use 'visible' (what the transfer function shows) "
                           "or 'grid' (the whole array)")
     box, points = visible_bounds(volume, tf if fit == "visible" else None, clip_planes,
                                  clip_box)
-    return Camera.frame(box, view=view, projection=projection, margin=margin,
-                        resolution=tuple(resolution), points=points)
+    return Camera.frame_views(box, list(views), projection=projection, margin=margin,
+                              resolution=tuple(resolution), points=points)
 
 
 def visible_bounds(volume: Volume, tf: TransferFunction | None = None, clip_planes=(),

@@ -22,6 +22,7 @@ from .camera import Camera
 from .cycles import RenderResult, render
 from .errors import SceneError
 from .framing import frame as frame_view
+from .framing import frame_views
 from .look import default_transfer_function
 from .render_settings import preset as preset_settings
 from .scene import (
@@ -155,10 +156,9 @@ class Plot:
             raise SceneError(f"unknown figure options {sorted(unknown)}; known: "
                              f"{sorted(render_job.FIGURE_DEFAULTS)}")
         tf = read_material(self.object.data.materials[0])[0]
-        cameras = [read_camera(self.scene)] if not views else [
-            frame_view(self.volume, tf, v, projection, 0.14 if layout.get("axes") else 0.05,
-                       self.camera.resolution, self.clip_planes, self.clip_box)
-            for v in views]
+        cameras = [read_camera(self.scene)] if not views else frame_views(
+            self.volume, tf, views, projection, 0.14 if layout.get("axes") else 0.05,
+            self.camera.resolution, self.clip_planes, self.clip_box)
         if len(cameras) > 1 and layout.get("scalebar") is True:
             layout["scalebar"] = "first"
         layout.update(clip_planes=[[list(a), list(b)] for a, b in self.clip_planes],

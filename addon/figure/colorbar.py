@@ -27,6 +27,7 @@ from ..errors import TransferFunctionError
 from ..transfer import TransferFunction
 
 ORIENTATIONS = ("vertical", "horizontal")
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 MAX_SAMPLES = 8192  # colours along the strip at most (a jump in the TF never gets finer)
 OPACITY_MARGIN = 0.06  # α = 0 and 1 sit this far inside the bar's edges, so the line shows
 LINE = {"color": "0.1", "linewidth": 0.8, "solid_capstyle": "round", "solid_joinstyle": "round",
@@ -44,14 +45,42 @@ def displayed_colors(tf, s):
     return np.clip(linear_to_srgb(tf.evaluate(np.asarray(s, np.float64))[0]), 0.0, 1.0)
 
 
-def _axis_label(label=None, units=None):
-    """The label text: ``label`` with ``units`` in parentheses; None when both are None.
+def _axis_label(label=None, units=None, power=0):
+    """The label text: ``label`` with ``units`` in parentheses, the ticks' common factor
+    10^``power`` before them; None when there is nothing to say.
 
     >>> _axis_label("density", "g/cm³"), _axis_label("density"), _axis_label(None, "K")
     ('density (g/cm³)', 'density', '(K)')
+    >>> _axis_label("c", "mol/l", -9), _axis_label("c", None, 6)
+    ('c (×10⁻⁹ mol/l)', 'c (×10⁶)')
     """
-    parts = [str(p) for p in (label, None if units is None else f"({units})") if p is not None]
+    factor = f"×10{str(power).translate(_SUPERSCRIPT)}" if power else None
+    inside = " ".join(str(p) for p in (factor, units) if p is not None)
+    parts = [str(p) for p in (label, f"({inside})" if inside else None) if p is not None]
     return " ".join(parts) or None
+
+
+def _tick_texts(values, power: int = 0) -> list[str]:
+    """Tick labels of ``values`` / 10^``power``, all with the decimals the finest needs.
+
+    >>> _tick_texts([0.0, 0.25, 0.5]), _tick_texts([-2e-9, 4e-9], -9)
+    (['0.00', '0.25', '0.50'], ['−2', '4'])
+    """
+    scaled = [float(v) / 10.0**power for v in values]
+    decimals = max((len(t.partition(".")[2]) for t in (f"{x:.10g}" for x in scaled)
+                    if "e" not in t), default=0)
+    return [f"{x:.{decimals}f}".replace("-", "−") for x in scaled]
+
+
+def _tick_power(tf) -> int:
+    """The power of ten a linear bar's ticks are divided by (0: none), so that no tick label
+    needs more than four digits before the point or zeros after it; matplotlib would put the
+    factor in an offset text above the bar, where the opacity axis is."""
+    if tf.scale != "linear":
+        return 0
+    top = max(abs(float(tf.vmin)), abs(float(tf.vmax)))
+    power = math.floor(math.log10(top)) if top > 0 else 0
+    return power if power < -2 or power > 3 else 0
 
 
 def draw_colorbar(ax, tf, *, label=None, units=None, orientation="vertical", opacity=True,
@@ -86,7 +115,10 @@ def draw_colorbar(ax, tf, *, label=None, units=None, orientation="vertical", opa
     data_axis, other_axis = (ax.yaxis, ax.xaxis) if vertical else (ax.xaxis, ax.yaxis)
     _scale_data_axis(ax, data_axis, tf, vertical)
     data_axis.set_ticks(_ticks(tf, data_axis) if ticks is None else _given_ticks(tf, ticks))
-    text = _axis_label(label, units)
+    power = _tick_power(tf)
+    if tf.scale == "linear":  # plain numbers: no offset or factor text over the opacity axis
+        data_axis.set_ticklabels(_tick_texts(data_axis.get_majorticklocs(), power))
+    text = _axis_label(label, units, power)
     if text is not None:
         data_axis.set_label_text(text)
     s = _strip_values(data_axis, tf, n)

@@ -42,6 +42,15 @@ def nice_length(longest: float) -> float:
     return float(f"{10.0 ** (k - 1) * 5:.12g}")
 
 
+def number_text(v) -> str:
+    """A tick value as the figures print it: the shortest form, with a true minus sign.
+
+    >>> number_text(-0.5), number_text(2.0)
+    ('−0.5', '2')
+    """
+    return f"{v:g}".replace("-", "−")
+
+
 def pixels_per_unit(camera, at=None) -> float:
     """Render pixels per world unit across the image at world point ``at`` (default: the
     camera's target); exact in orthographic views, at that depth in perspective."""
@@ -160,7 +169,7 @@ def draw_axes(ax, camera, bounds, units: str = "", labels=("x", "y", "z"), color
         texts = []
         for v, x, y in zip(values, px, py):
             ax.plot([x, x + out[0] * tick], [y, y + out[1] * tick], color=color, linewidth=0.6)
-            texts.append(ax.text(x + out[0] * 1.8 * tick, y + out[1] * 1.8 * tick, f"{v:g}",
+            texts.append(ax.text(x + out[0] * 1.8 * tick, y + out[1] * 1.8 * tick, number_text(v),
                                  color=color, fontsize=fontsize, **align))
         name = f"{labels[axis]} ({units})" if units else labels[axis]
         reach = 1.8 * tick + _depth(ax, texts, out) + tick
@@ -267,7 +276,7 @@ def draw_frame_axes(ax, camera, units: str = "", labels=("x", "y", "z"), nticks:
         if sign < 0:  # values fall to the right (x) or upwards (y)
             name = f"← {name}" if key == "x" else f"{name} ↓"
         setter = ax.set_xticks if key == "x" else ax.set_yticks
-        setter(pixels, [f"{v:g}" for v in values])
+        setter(pixels, [number_text(v) for v in values])
         (ax.set_xlabel if key == "x" else ax.set_ylabel)(
             name, fontsize=fontsize, **({"color": color} if color else {}))
         out[key] = (axis, values, pixels)

@@ -151,6 +151,8 @@ def test_plot_figure_in_one_call_leaves_the_scene_alone(empty_scene, tmp_path):
     texts = ["".join(t.itertext()) for t in root.iter() if t.tag.endswith("text")]
     assert {"a", "b", "c", "density", "← x"} <= set(texts) | {t[:3] for t in texts}
     recipe = read_sidecar(result.output)  # the expression, not the samples, is the input
+    scales = {c["ortho_scale"] for c in recipe.figure["panels"]}
+    assert len(scales) == 1  # one scale for the three views: the first panel's bar holds
     assert recipe.remakeable and recipe.input["expression"] == "exp(-4*(x*x + 2*y*y + 3*z*z))"
     from volplot.render_job import load_input
 

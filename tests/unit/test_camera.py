@@ -148,3 +148,20 @@ def test_ray_rows_refuse_bad_pixel_indices():
     for bad in ([12], [-1], [0.5]):
         with pytest.raises(CameraError, match="pixels"):
             cam.ray_rows(bad)
+
+
+@pytest.mark.parametrize("projection", ["ORTHO", "PERSP"])
+def test_views_of_one_figure_share_one_scale_that_fits_each(projection):
+    """A long box seen end-on needs less room than side-on: framed together, both views get
+    the side-on fit, so a length is as long in both panels; every corner stays inside."""
+    box = ((0, 0, 0), (4, 1, 1))
+    alone = [Camera.frame(box, view=v, projection=projection) for v in ("+x", "+y")]
+    a, b = Camera.frame_views(box, ["+x", "+y"], projection=projection)
+    size = (lambda c: c.ortho_scale) if projection == "ORTHO" else (
+        lambda c: float(np.linalg.norm(np.subtract(c.position, c.target))))
+    assert size(alone[0]) < size(alone[1])  # end-on needs less on its own
+    assert size(a) == pytest.approx(size(b)) == pytest.approx(size(alone[1]))
+    corners = np.array([[x, y, z] for x in (0, 4) for y in (0, 1) for z in (0, 1)], float)
+    for cam in (a, b):
+        px, py, _ = cam.project(corners)
+        assert np.all((px > 0) & (px < 511) & (py > 0) & (py < 511))

@@ -360,3 +360,25 @@ def test_import_volplot_does_not_import_matplotlib():
 def test_docstring_examples_run():
     result = doctest.testmod(colorbar, optionflags=doctest.ELLIPSIS)
     assert result.failed == 0 and result.attempted > 0
+
+
+@pytest.mark.parametrize("orientation", ["vertical", "horizontal"])
+def test_small_values_take_their_power_of_ten_into_the_label(orientation):
+    """matplotlib would print "1e−9" as an offset text at the bar's end, over the opacity
+    axis; the factor goes into the label instead, and the ticks are plain numbers."""
+    fig, ax = _bar(orientation)
+    tf = TransferFunction.from_colormap("viridis", vmin=0.0, vmax=7.3e-9, opacity="linear")
+    drawn = draw_colorbar(ax, tf, label="c", units="mol/l", orientation=orientation)
+    fig.canvas.draw()
+    axis = ax.yaxis if orientation == "vertical" else ax.xaxis
+    assert axis.get_label_text() == "c (×10⁻⁹ mol/l)"
+    assert axis.get_offset_text().get_text() == ""
+    texts = [t.get_text() for t in axis.get_ticklabels()]
+    assert texts == [f"{t * 1e9:.0f}" for t in drawn["ticks"]] and len(texts) >= 3
+    fig, ax = _bar(orientation)  # an offset (1000.1 … 1000.5) is spelt out too
+    tf = TransferFunction.from_colormap("viridis", vmin=1000.1, vmax=1000.5, opacity="linear")
+    draw_colorbar(ax, tf, orientation=orientation)
+    fig.canvas.draw()
+    axis = ax.yaxis if orientation == "vertical" else ax.xaxis
+    assert axis.get_offset_text().get_text() == ""
+    assert all(t.get_text().startswith("1000.") for t in axis.get_ticklabels())
