@@ -92,7 +92,11 @@ def visible_bounds(volume: Volume, tf: TransferFunction | None = None, clip_plan
     b = origin + hi[:, occupied].T * spacing
     points = np.concatenate([np.where(np.array(corner, bool), b, a)
                              for corner in np.ndindex(2, 2, 2)])
-    return np.stack([points.min(axis=0), points.max(axis=0)]), points
+    box = np.stack([points.min(axis=0), points.max(axis=0)])
+    flat = box[1] == box[0]
+    if flat.any():  # one plane (a single voxel, say): frame its fall-off, a voxel each side
+        return box + np.outer([-1.0, 1.0], np.where(flat, spacing, 0.0)), None
+    return box, points
 
 
 def _add_slab_extents(lo, hi, i0: int, seen: np.ndarray, block, cells) -> None:

@@ -10,6 +10,7 @@ True
 from __future__ import annotations
 
 import json
+import warnings
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -20,7 +21,7 @@ import numpy as np
 from . import label_maps
 from .camera import Camera
 from .cycles import RenderResult, render
-from .errors import SceneError
+from .errors import SceneError, VolumeError
 from .framing import frame as frame_view
 from .framing import frame_views
 from .look import default_transfer_function
@@ -316,7 +317,10 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
     that resolution, and the scene's own output settings do not change. A failed call
     leaves the scene (and the window's scene) as it was.
     """
-    volume = as_volume(source, bounds=bounds, shape=shape, frame=frame, **volume_options)
+    try:
+        volume = as_volume(source, bounds=bounds, shape=shape, frame=frame, **volume_options)
+    except TypeError as exc:
+        raise _unknown_argument(exc, volume_options) or exc from None
     check_clip_box(clip_box, volume)
     clip_planes = check_clip_planes(clip_planes)
     tf = transfer_function_for(volume, cmap, opacity, opacity_from, clim, unit_distance)
@@ -382,6 +386,26 @@ def frame_object(obj, view: str = "figure", projection: str = "PERSP", scene=Non
     return camera
 
 
+def _unknown_argument(exc: TypeError, options: dict) -> VolumeError | None:
+    """A TypeError for an argument neither plot nor the volume's reader takes, as a
+    VolumeError naming it (and the plot argument it may be a misspelling of); else None."""
+    import difflib
+    import inspect
+    import re
+
+    match = re.search(r"unexpected keyword argument '(\w+)'", str(exc))
+    if match is None or match[1] not in options:
+        return None
+    name = match[1]
+    own = [p for p in inspect.signature(plot).parameters if p not in ("source",
+                                                                       "volume_options")]
+    close = difflib.get_close_matches(name, own, n=1, cutoff=0.6)
+    hint = f"; did you mean {close[0]}=?" if close else ""
+    return VolumeError(f"plot() has no argument {name!r}{hint} (plot's own: "
+                       f"{', '.join(own)}; others go to the reader or Volume.from_array, "
+                       f"which does not take it either)")
+
+
 def transfer_function_for(volume: Volume, cmap, opacity=None, opacity_from=None, clim=None,
                           unit_distance=None) -> TransferFunction:
     """The transfer function ``plot`` (and the command line) gives ``volume`` from its
@@ -401,6 +425,12 @@ def transfer_function_for(volume: Volume, cmap, opacity=None, opacity_from=None,
     opacity_from = threshold(volume, opacity_from, summary)
     vmin, vmax = clim if clim is not None else robust_range(summary)
     if opacity is None:  # the default look (volplot.look)
+        lo, hi = volume.value_range
+        if lo == hi and clim is None:
+            warnings.warn(f"every voxel of {volume.name!r} is {lo:g}: the default look makes "
+                          "the bottom of the range clear, so the plot shows nothing; give "
+                          "opacity= (for example 'flat') to see it as a uniform medium",
+                          stacklevel=3)
         tf = default_transfer_function(volume, cmap, vmin, vmax, opacity_from, values)
         return tf.replace(unit_distance=unit_distance) if unit_distance else tf
     return TransferFunction.from_colormap(cmap, vmin=vmin, vmax=vmax, opacity=opacity,

@@ -73,7 +73,10 @@ def run(recipe: provenance.Recipe, output, volume=None, check: bool = False,
     """
     output = Path(output)
     folder = sidecar_folder or output.parent
+    from .figure.layout import width_inches
+
     figure = {**FIGURE_DEFAULTS, **(recipe.figure or {})}
+    width_inches(figure["width"])  # a bad width fails before anything is rendered
     extra = [provenance.Recipe.from_dict(d, str(output)) for d in
              figure.get("panel_recipes") or []]
     sources = [(recipe, volume)] + list(zip(extra, volumes or [None] * len(extra)))

@@ -39,3 +39,32 @@ def test_a_percentile_threshold_counts_the_data_not_the_empty_box(empty_scene):
     p = volplot.plot(a, opacity="linear", opacity_from="60%", resolution=(16, 16))
     want = float(np.percentile(a[a != 0], 60))
     assert float(p.tf.evaluate(want - 1)[1]) == 0.0 and float(p.tf.evaluate(want + 5)[1]) > 0
+
+
+def test_a_misspelt_plot_argument_is_named_with_the_one_meant(empty_scene):
+    """It reached Volume.from_array as a TypeError naming a function the user never called."""
+    import numpy as np
+
+    before = sorted(o.name for o in bpy.data.objects)
+    with pytest.raises(volplot.VolplotError, match=r"no argument 'colormap'; did you mean cmap="):
+        volplot.plot(np.ones((8, 8, 8)), colormap="viridis", resolution=(16, 16))
+    assert sorted(o.name for o in bpy.data.objects) == before
+
+
+def test_a_constant_volume_warns_that_the_default_look_shows_nothing(empty_scene):
+    import numpy as np
+
+    with pytest.warns(UserWarning, match="every voxel of 'density' is 1: .* opacity="):
+        p = volplot.plot(np.ones((8, 8, 8)), resolution=(16, 16))
+    assert p.render("preview", samples=1).rgba[..., :3].max() == 0  # it would be black
+
+
+def test_a_bad_figure_width_is_refused_before_rendering(empty_scene, tmp_path, monkeypatch):
+    from volplot import render_job
+    from volplot.figure.layout import FigureError
+
+    p = volplot.plot(E, shape=(8, 8, 8), resolution=(16, 16))
+    monkeypatch.setattr(render_job, "_render_panels", lambda *a, **k: pytest.fail("rendered"))
+    with pytest.raises(FigureError, match="figure width 'triple'"):
+        p.figure(tmp_path / "f.png", width="triple")
+    assert not list(tmp_path.iterdir())

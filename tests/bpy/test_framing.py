@@ -53,3 +53,17 @@ def test_the_framed_points_hold_every_shown_voxel():
     world = np.asarray(vol.origin) + shown * np.asarray(vol.spacing)
     assert (world >= lo - 1e-9).all() and (world <= hi + 1e-9).all()
     assert (hi - lo < 0.6 * 96).all()  # much tighter than the 96-voxel box
+
+
+def test_a_single_shown_voxel_is_framed_with_its_fall_off(empty_scene):
+    """One non-zero voxel gave a box of no size ("bounds … enclose no volume"): it is
+    framed with the voxel of trilinear fall-off on each side, and rendered."""
+    a = np.zeros((15, 15, 15), np.float32)
+    a[7, 7, 7] = 1.0
+    vol = volplot.Volume.from_array(a)
+    tf = volplot.TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity="linear")
+    (lo, hi), points = visible_bounds(vol, tf)
+    np.testing.assert_allclose(lo, 6.0)
+    np.testing.assert_allclose(hi, 8.0)
+    p = volplot.plot(a, resolution=(24, 24), empty=True)
+    assert p.render("preview", samples=1).rgba[..., 3].max() > 0
