@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import re
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -23,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from .budget import check_voxels
-from .errors import VolumeError
+from .errors import ExpressionError, VolumeError
 
 #: Largest integer magnitude float32 holds exactly.
 FLOAT32_EXACT_INT = 2**24
@@ -348,8 +349,16 @@ def as_volume(source, bounds: Bounds | None = None, shape=None, frame: int | Non
         if bounds is None or shape is None:
             raise VolumeError("an expression or function needs bounds=((x0, x1), (y0, y1), "
                               "(z0, z1)) and shape=(nx, ny, nz) to be sampled")
-        make = Volume.from_expression if isinstance(source, str) else Volume.from_function
-        return make(source, bounds, shape, **options)
+        if callable(source):
+            return Volume.from_function(source, bounds, shape, **options)
+        try:
+            return Volume.from_expression(source, bounds, shape, **options)
+        except ExpressionError as exc:
+            if re.fullmatch(r"[\w.~/\\:-]+", source) and source not in "xyz":  # a path?
+                raise ExpressionError(
+                    f"{source!r} is no file or folder (looked in {os.getcwd()}), and not an "
+                    f"expression either ({exc}); check the path") from None
+            raise
     return source
 
 

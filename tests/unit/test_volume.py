@@ -174,3 +174,15 @@ def test_lazy_arrays_keep_labels_and_replace_nan_when_asked(tmp_path):
     np.save(tmp_path / "nan.npy", a)
     v = Volume.from_array(np.load(tmp_path / "nan.npy", mmap_mode="r"), nan=0.0)
     assert v.array()[1, 2, 3] == 0.0 and v.array().sum() == 63
+
+
+def test_a_misspelt_path_is_said_to_be_no_file_rather_than_a_bad_expression(tmp_path):
+    from volplot.errors import ExpressionError
+    from volplot.volume import as_volume
+
+    for text in ("scan_dir", "data/brain_t1", str(tmp_path / "missing")):
+        with pytest.raises(ExpressionError, match=r"is no file or folder .*check the path"):
+            as_volume(text, bounds=((-1, 1),) * 3, shape=(4, 4, 4))
+    with pytest.raises(ExpressionError, match=r"unknown name 'q'") as raised:
+        as_volume("x*y + q", bounds=((-1, 1),) * 3, shape=(4, 4, 4))
+    assert "file" not in str(raised.value)  # an expression with a typo is not a path
