@@ -150,7 +150,8 @@ def _job(args, out: Path, volume=None):
     size = _size(args.size)
     views = args.views.split(",") if args.views else [args.view]
     cameras = framing.frame_views(volume, tf, views, projection=args.projection,
-                                  resolution=size, margin=0.14 if args.axes else 0.05)
+                                  resolution=size, margin=0.14 if args.axes else 0.05,
+                                  whole_box=args.axes)
     settings = preset(args.preset, samples=args.samples,
                       background=_background(args.background))
     figure = {"colorbar": args.colorbar, "scalebar": "first" if args.scalebar and

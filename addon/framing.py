@@ -41,17 +41,19 @@ def frame(volume, tf=None, view="figure", projection="PERSP", margin=0.05,
 
 
 def frame_views(volume, tf=None, views=("figure",), projection="PERSP", margin=0.05,
-                resolution=(512, 512), clip_planes=(), clip_box=None,
-                fit="visible") -> list[Camera]:
+                resolution=(512, 512), clip_planes=(), clip_box=None, fit="visible",
+                whole_box: bool = False) -> list[Camera]:
     """:func:`frame` from each of ``views``, all at one scale (Camera.frame_views): the
-    panels of a figure share their scale bar."""
+    panels of a figure share their scale bar. ``whole_box`` fits the corners of the box
+    of what is shown rather than the shown blocks (a figure draws its axes on that box)."""
     if fit not in FITS:
         raise CameraError(f"fit={fit!r}: use 'visible' (what the transfer function shows) "
                           "or 'grid' (the whole array)")
     box, points = visible_bounds(volume, tf if fit == "visible" else None, clip_planes,
                                  clip_box)
     return Camera.frame_views(box, list(views), projection=projection, margin=margin,
-                              resolution=tuple(resolution), points=points)
+                              resolution=tuple(resolution),
+                              points=None if whole_box else points)
 
 
 def visible_bounds(volume: Volume, tf: TransferFunction | None = None, clip_planes=(),

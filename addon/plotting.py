@@ -157,9 +157,10 @@ class Plot:
             raise SceneError(f"unknown figure options {sorted(unknown)}; known: "
                              f"{sorted(render_job.FIGURE_DEFAULTS)}")
         tf = read_material(self.object.data.materials[0])[0]
+        axes = bool(layout.get("axes"))
         cameras = [read_camera(self.scene)] if not views else frame_views(
-            self.volume, tf, views, projection, 0.14 if layout.get("axes") else 0.05,
-            self.camera.resolution, self.clip_planes, self.clip_box)
+            self.volume, tf, views, projection, 0.14 if axes else 0.05,
+            self.camera.resolution, self.clip_planes, self.clip_box, whole_box=axes)
         if len(cameras) > 1 and layout.get("scalebar") is True:
             layout["scalebar"] = "first"
         layout.update(clip_planes=[[list(a), list(b)] for a, b in self.clip_planes],

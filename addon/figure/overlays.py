@@ -173,8 +173,10 @@ def draw_axes(ax, camera, bounds, units: str = "", labels=("x", "y", "z"), color
                                  color=color, fontsize=fontsize, **align))
         name = f"{labels[axis]} ({units})" if units else labels[axis]
         reach = 1.8 * tick + _depth(ax, texts, out) + tick
+        upright = abs(out[0]) > 2 * abs(out[1])  # beside an upright edge: read bottom to top
         ax.text(mx + out[0] * reach, my + out[1] * reach, name, color=color,
-                fontsize=fontsize, **align)
+                fontsize=fontsize, **({"rotation": 90, "ha": align["ha"], "va": "center"}
+                                      if upright else align))
         ticks[axis] = (values, px, py)
     return {"edges": drawn, "ticks": ticks}
 

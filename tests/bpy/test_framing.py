@@ -67,3 +67,26 @@ def test_a_single_shown_voxel_is_framed_with_its_fall_off(empty_scene):
     np.testing.assert_allclose(hi, 8.0)
     p = volplot.plot(a, resolution=(24, 24), empty=True)
     assert p.render("preview", samples=1).rgba[..., 3].max() > 0
+
+
+def test_a_figure_with_axes_frames_the_whole_box_they_are_drawn_on():
+    """Axes are drawn on the box of what is shown; fitted to the shown blocks only, a
+    perspective view put corners of that box (and their tick labels) outside the image."""
+    from volplot.framing import frame_views
+
+    vol = corner_blob()
+    tf = volplot.TransferFunction.from_colormap("magma", vmin=0, vmax=1, opacity="linear",
+                                                opacity_from=0.05)
+    (lo, hi), _ = visible_bounds(vol, tf)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                        for z in (lo[2], hi[2])])
+
+    def inside(cam, margin):
+        px, py, _ = cam.project(corners)
+        w, h = cam.resolution
+        return bool(np.all((px >= margin * w) & (px <= (1 - margin) * w)
+                           & (py >= margin * h) & (py <= (1 - margin) * h)))
+
+    tight = frame_views(vol, tf, ["figure"], "PERSP", 0.14, (400, 360))[0]
+    boxed = frame_views(vol, tf, ["figure"], "PERSP", 0.14, (400, 360), whole_box=True)[0]
+    assert not inside(tight, 0.14 - 1e-6) and inside(boxed, 0.14 - 1e-6)
