@@ -141,8 +141,10 @@ class Plot:
 
         ``layout``: colorbar, scalebar (True, or "first" panel only), axes, title, titles,
         label, width ("single", "double", mm), dpi, space ("RAS"/"LPS" letters) and
-        background (the figure's colour; "transparent"). Rendered in a scratch scene that
-        is removed afterwards: this plot's scene is not touched.
+        background (the figure's colour; "transparent"). With ``axes`` and no ``views`` the
+        scene camera's direction is refitted so that the box the axes are drawn on fits.
+        Rendered in a scratch scene that is removed afterwards: this plot's scene is not
+        touched.
 
         >>> p = plot("exp(-4*(x*x + y*y + z*z))", shape=(16, 16, 16), empty=True,
         ...          resolution=(48, 40))
@@ -158,9 +160,14 @@ class Plot:
                              f"{sorted(render_job.FIGURE_DEFAULTS)}")
         tf = read_material(self.object.data.materials[0])[0]
         axes = bool(layout.get("axes"))
-        cameras = [read_camera(self.scene)] if not views else frame_views(
-            self.volume, tf, views, projection, 0.14 if axes else 0.05,
-            self.camera.resolution, self.clip_planes, self.clip_box, whole_box=axes)
+        cameras = [read_camera(self.scene)]
+        if axes and not views:  # the scene camera's direction, refitted to the axes' box
+            views, projection = [np.subtract(cameras[0].position, cameras[0].target)], \
+                cameras[0].projection
+        if views:
+            cameras = frame_views(self.volume, tf, views, projection, 0.14 if axes else 0.05,
+                                  self.camera.resolution, self.clip_planes, self.clip_box,
+                                  whole_box=axes)
         if len(cameras) > 1 and layout.get("scalebar") is True:
             layout["scalebar"] = "first"
         layout.update(clip_planes=[[list(a), list(b)] for a, b in self.clip_planes],

@@ -155,7 +155,8 @@ def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check
             seconds += result.seconds
             panels.append(Panel(result.rgba, panel_camera(camera, result.rgba, bounds), tf,
                                 bounds=bounds, units=volume.units,
-                                label=own["label"] or volume.name, space=own["space"],
+                                label=own["label"] or tf.color_field or volume.name,
+                                space=own["space"],
                                 value_units=str(volume.provenance.get("value_units") or ""),
                                 title=titles[k] if k < len(titles) else ""))
         if check:

@@ -51,10 +51,12 @@ def _axis_label(label=None, units=None, power=0):
 
     >>> _axis_label("density", "g/cm³"), _axis_label("density"), _axis_label(None, "K")
     ('density (g/cm³)', 'density', '(K)')
-    >>> _axis_label("c", "mol/l", -9), _axis_label("c", None, 6)
-    ('c (×10⁻⁹ mol/l)', 'c (×10⁶)')
+    >>> _axis_label("c", "mol/l", -9), _axis_label("c", None, 6), _axis_label("T (K)", None, 4)
+    ('c (×10⁻⁹ mol/l)', 'c (×10⁶)', 'T (×10⁴ K)')
     """
     factor = f"×10{str(power).translate(_SUPERSCRIPT)}" if power else None
+    if factor and units is None and label and label.endswith(")") and " (" in label:
+        label, _, units = label[:-1].rpartition(" (")  # units written into the label
     inside = " ".join(str(p) for p in (factor, units) if p is not None)
     parts = [str(p) for p in (label, f"({inside})" if inside else None) if p is not None]
     return " ".join(parts) or None

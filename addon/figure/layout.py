@@ -207,10 +207,15 @@ def _colorbar(cax, panel: Panel, orientation: str, font_size: float, ink) -> Non
 
     from .colorbar import draw_colorbar
 
+    tf, label, units, opacity = panel.tf, panel.label or None, panel.value_units or None, True
+    if tf.color_field is not None:  # the colours of the colour field; its opacity is not
+        c0, c1 = tf.color_range     # a function of these values
+        tf = tf.replace(color_field=None, color_range=None, vmin=c0, vmax=c1, scale="linear")
+        units, opacity = None, False
     with rc_context({"font.size": font_size - 1, "text.color": ink, "axes.labelcolor": ink,
                      "xtick.color": ink, "ytick.color": ink, "axes.edgecolor": ink}):
-        draw_colorbar(cax, panel.tf, label=panel.label or None,
-                      units=panel.value_units or None, orientation=orientation)
+        draw_colorbar(cax, tf, label=label, units=units, orientation=orientation,
+                      opacity=opacity)
     data, across = ("y", "x") if orientation == "vertical" else ("x", "y")
     # sizes fixed now: relative ones ("small") would resolve against rcParams when saved
     cax.tick_params(axis=data, labelsize=font_size - 1)

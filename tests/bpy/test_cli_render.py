@@ -225,3 +225,32 @@ def test_a_sixteen_bit_figure_from_the_command_line(nifti):
     assert read_sidecar(out).figure["depth"] == 16
     with Image.open(out) as im:  # the provenance chunk went into the 16-bit file too
         assert "volplot" in im.text
+
+
+def test_a_two_field_figure_with_axes_from_the_scene_camera(empty_scene, tmp_path):
+    """A colour field gets its own colorbar (its values, no opacity axis: opacity follows the
+    other field) instead of an error after the render; axes without views refit the scene
+    camera's direction so that the box they are drawn on is inside the image."""
+    import volplot
+    from volplot.framing import visible_bounds
+
+    n = 20
+    vol = volplot.Volume.from_expression("exp(-4*(x*x + y*y + 4*z*z))", ((-1, 1),) * 3,
+                                         (n, n, n), units="kpc")
+    x = np.linspace(-1, 1, n)
+    vol = vol.with_field("temperature", np.broadcast_to(
+        (1e4 * (1 + 3 * np.exp(-4 * x[:, None, None] ** 2))).astype(np.float32), (n, n, n)))
+    tf = volplot.TransferFunction.from_colormap(
+        "coolwarm", vmin=0.0, vmax=1.0, opacity="linear", unit_distance=0.3,
+        color_field="temperature", color_range=(1e4, 4e4))
+    p = volplot.plot(vol, cmap=tf, resolution=(40, 40), empty=True)
+    result = p.figure(tmp_path / "f.svg", samples=1, colorbar=True, axes=True)
+    root = ET.parse(result.output).getroot()
+    texts = {"".join(t.itertext()) for t in root.iter() if t.tag.endswith("text")}
+    assert "temperature (×10⁴)" in texts and "opacity" not in texts
+    camera = read_sidecar(result.output).to_camera()
+    (lo, hi), _ = visible_bounds(vol, tf)
+    corners = np.array([[a, b, c] for a in (lo[0], hi[0]) for b in (lo[1], hi[1])
+                        for c in (lo[2], hi[2])])
+    px, py, _ = camera.project(corners)
+    assert np.all((px > 0) & (px < 40) & (py > 0) & (py < 40))
