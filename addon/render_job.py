@@ -251,6 +251,25 @@ def input_frame(loaded, recipe: provenance.Recipe):
     return loaded
 
 
+#: A figure warns when its renders are shown more than this many times enlarged.
+MAX_ENLARGEMENT = 2.0
+
+
+def _warn_if_enlarged(fig, image, dpi: float) -> None:
+    """Warn when the first panel's render has far fewer pixels than the panel at ``dpi``
+    (they are shown as blocks, not smoothed: every pixel is a measured value)."""
+    import warnings
+
+    inches = fig.axes[0].get_position().width * fig.get_figwidth()
+    need = inches * float(dpi)
+    width = image.shape[1]
+    if need > MAX_ENLARGEMENT * width:
+        warnings.warn(f"the render is {width} pixels across a panel {inches * 25.4:.0f} mm "
+                      f"wide, shown {need / width:.1f}× enlarged at {dpi:g} dpi; render it "
+                      f"{round(need)} pixels wide for a sharp figure (plot(resolution=...), "
+                      "volplot render --size)", stacklevel=2)
+
+
 def _write_figure(output: Path, panels, figure: dict, recipe) -> None:
     from .figure.layout import compose, save
 
@@ -261,6 +280,7 @@ def _write_figure(output: Path, panels, figure: dict, recipe) -> None:
                   scalebar=figure["scalebar"], axes=figure["axes"],
                   title=figure["title"] or None, colorbar=colorbar,
                   background=None if background == "transparent" else background)
+    _warn_if_enlarged(fig, panels[0].image, figure["dpi"])
     suffix = output.suffix.lower()
     metadata = provenance.pdf_metadata(recipe, format=suffix.lstrip(".")) \
         if suffix in (".pdf", ".svg") else None

@@ -254,3 +254,20 @@ def test_a_two_field_figure_with_axes_from_the_scene_camera(empty_scene, tmp_pat
                         for c in (lo[2], hi[2])])
     px, py, _ = camera.project(corners)
     assert np.all((px > 0) & (px < 40) & (py > 0) & (py < 40))
+
+
+def test_a_render_much_smaller_than_its_panel_warns(empty_scene, tmp_path):
+    """Renders are shown as blocks (each pixel a measured value): a figure whose panel needs
+    several times the render's pixels says how many to render."""
+    import warnings
+
+    import volplot
+
+    p = volplot.plot("exp(-4*(x*x + y*y + z*z))", shape=(12, 12, 12), resolution=(64, 64),
+                     empty=True)
+    with pytest.warns(UserWarning, match=r"64 pixels across a panel 67 mm wide, shown 12\.4× "
+                                         r"enlarged at 300 dpi; render it 792 pixels wide"):
+        p.figure(tmp_path / "a.png", samples=1, colorbar=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        p.figure(tmp_path / "b.png", samples=1, colorbar=True, dpi=30)  # 79 pixels: enough
