@@ -106,7 +106,13 @@ def threshold(volume, spec, summary: dict | None = None):
     if spec is None:
         return None
     pct = _percent(spec)
-    return float(spec) if pct is None else percentile(summary or summarize(volume), pct)
+    if pct is None:
+        return float(spec)
+    if not 0.0 <= pct <= 100.0:  # checked before summarizing: that reads the whole grid
+        raise VolplotError(
+            f"opacity_from={spec!r}: a percentile must be within 0 … 100 ('0%' … '100%'); "
+            "to give a data value instead, pass a number (opacity_from=0.3)")
+    return percentile(summary or summarize(volume), pct)
 
 
 def dumps(summary: dict) -> str:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import ast
 import math
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import combinations
@@ -225,12 +226,82 @@ def _parse_tree(text: str) -> ast.Expression:
     try:
         return ast.parse(text, mode="eval")
     except SyntaxError as err:
-        where = f" at column {err.offset}" if err.offset else ""
-        if (err.lineno or 1) > 1:
-            where = f" at line {err.lineno}," + where.removeprefix(" at")
-        raise ExpressionError(f"syntax error{where}: {err.msg} in {text!r}") from None
+        raise _syntax_error(text, err) from None
     except (ValueError, RecursionError, MemoryError) as err:
         raise ExpressionError(f"cannot parse the expression: {err}") from None
+
+
+_LINE_BREAK = re.compile(r"\r\n|\r|\n")
+_TRAILING_OPERATOR = re.compile(r"[-+*/%<>=!&|^~@]+$")
+#: characters that end an operand / start one: two operands in a row lack an operator between
+_OPERAND_END = re.compile(r"[\w.)]$")
+_OPERAND_START = re.compile(r"[\w.(]")
+_QUOTE_WIDTH = 80
+
+
+def _syntax_error(text: str, err: SyntaxError) -> ExpressionError:
+    """One line: where the parser stopped (line, column, from the SyntaxError's offset) in the
+    quoted expression, and what is wrong there: "syntax error at column 4 of 'x**': the
+    expression ends after an operator ('**')"."""
+    body = text.rstrip()
+    if err.offset and err.offset > 0 and err.lineno:
+        index = _char_index(text, err.lineno, err.offset - 1)
+    elif "\0" in text:
+        index = text.index("\0")
+    else:  # Python reports no offset when the text ends too early
+        index = len(body)
+    index = max(0, min(index, len(text)))
+    if err.msg != "invalid syntax":
+        detail = err.msg  # Python's own words: "'(' was never closed", "unmatched ')'", …
+    elif index >= len(body):
+        operator = _TRAILING_OPERATOR.search(body)
+        detail = (f"the expression ends after an operator ({operator.group()!r})" if operator
+                  else "the expression is incomplete")
+    else:
+        length = 1
+        if err.end_lineno == err.lineno and err.end_offset and err.offset \
+                and err.end_offset > err.offset:
+            length = err.end_offset - err.offset
+        token = _LINE_BREAK.split(text[index:index + length])[0] or text[index]
+        detail = f"unexpected {token!r}"
+        before = text[:index].rstrip()
+        if token.startswith("=") and not token.startswith("=="):
+            detail += "; to compare, use =="
+        elif _OPERAND_END.search(before) and _OPERAND_START.match(token):
+            detail += "; is an operator missing before it?"
+    return ExpressionError(
+        f"syntax error at {_location(text, index)} of {_quote(text, index)}: {detail}")
+
+
+def _char_index(text: str, line: int, column: int) -> int:
+    """The index in ``text`` of 1-based ``line``, 0-based character ``column``."""
+    starts = [0] + [m.end() for m in _LINE_BREAK.finditer(text)]
+    return starts[max(1, min(line, len(starts))) - 1] + max(0, column)
+
+
+def _node_index(text: str, line: int, byte_column: int) -> int:
+    """The index in ``text`` of an ast position (1-based line, 0-based UTF-8 byte column)."""
+    start = _char_index(text, line, 0)
+    line_text = _LINE_BREAK.split(text[start:], maxsplit=1)[0]
+    prefix = line_text.encode("utf-8", "surrogatepass")[:byte_column]
+    return start + len(prefix.decode("utf-8", "ignore"))
+
+
+def _location(text: str, index: int) -> str:
+    """'column C' or, in a text of several lines, 'line L, column C' (1-based) of ``index``."""
+    breaks = list(_LINE_BREAK.finditer(text[:index]))
+    if not breaks:
+        return f"column {index + 1}"
+    return f"line {len(breaks) + 1}, column {index - breaks[-1].end() + 1}"
+
+
+def _quote(text: str, index: int) -> str:
+    """The expression quoted whole, or when long the part of it around ``index``."""
+    if len(text) <= _QUOTE_WIDTH:
+        return repr(text)
+    start = max(0, min(index - _QUOTE_WIDTH // 2, len(text) - _QUOTE_WIDTH))
+    stop = start + _QUOTE_WIDTH
+    return repr(("..." if start else "") + text[start:stop] + ("..." if stop < len(text) else ""))
 
 
 class _Parser:
@@ -311,7 +382,9 @@ class _Parser:
         src = self.segment(node)
         if isinstance(node.op, ast.Invert):
             if not operand.boolean:
-                self.refuse(node, "bitwise '~' on a number", "'~' negates comparisons only")
+                self.refuse(node, "bitwise '~' on a number",
+                            "bit and matrix operators are refused; '~' negates comparisons "
+                            "only: ~(x > 0)")
             return _make("not", operand, src=src)
         operand = _numeric(operand)
         return _make("negative", operand, src=src) if isinstance(node.op, ast.USub) else operand
@@ -327,12 +400,42 @@ class _Parser:
         symbol = _SYMBOLS[type(node.op)]
         if isinstance(node.op, ast.BitAnd | ast.BitOr) and left.boolean and right.boolean:
             return _make("and" if symbol == "&" else "or", left, right, src=src)
-        hint = {
-            "//": "use floor(a / b)",
-            "&": "'&' and '|' combine comparisons only; put them in parentheses: "
-                 "(x > 0) & (y > 0)",
-        }.get(symbol, "")
-        self.refuse(node, f"operator '{symbol}'", hint or "bit and matrix operators are refused")
+        if symbol == "//":
+            hint = "use floor(a / b)"
+        elif symbol == "^" and left.boolean and right.boolean:
+            hint = ("'^' (XOR) is not supported; for one condition or the other but not both "
+                    "write (x > 0) != (y > 0)")
+        elif symbol == "^":
+            hint = "use ** for powers (x**2) — '^' is XOR in Python"
+        else:
+            hint = "bit and matrix operators are refused"
+            if symbol in ("&", "|"):
+                hint += ("; '&' and '|' combine comparisons only; put them in parentheses: "
+                         "(x > 0) & (y > 0)")
+        self.refuse_operator(node, symbol, hint)
+
+    def refuse_operator(self, node: ast.BinOp, symbol: str, hint: str) -> NoReturn:
+        """Raise an ExpressionError naming the operator, its own column and the whole text."""
+        index = self.operator_index(node, symbol)
+        raise ExpressionError(
+            f"operator {symbol!r} at {_location(self.text, index)} of "
+            f"{_quote(self.text, index)} is not allowed; {hint}")
+
+    def operator_index(self, node: ast.BinOp, symbol: str) -> int:
+        """Where ``symbol`` stands in the text: between the end of the left operand and the
+        start of the right one (past closing parentheses, skipping comments)."""
+        text = self.text
+        start = _node_index(text, node.left.end_lineno, node.left.end_col_offset)
+        stop = _node_index(text, node.right.lineno, node.right.col_offset)
+        i = start
+        while i < stop:
+            if text.startswith(symbol, i):
+                return i
+            if text[i] == "#":
+                newline = _LINE_BREAK.search(text, i)
+                i = newline.start() if newline else stop
+            i += 1
+        return start
 
     def parse_Compare(self, node: ast.Compare, depth: int) -> _Node:
         functions = []

@@ -486,7 +486,9 @@ class Oracle:
             rhi = a.hi - np.minimum(k * b.lo, k * b.hi)
             lo = np.where(same, np.maximum(base_lo, rlo), base_lo)
             hi = np.where(same, np.minimum(base_hi, rhi), base_hi)
-            pad = self.u * np.maximum(np.abs(b.lo), np.abs(b.hi)) + self.eta
+            # the module's fmod is exact; this long-double a − k·b rounds k·b (about a)
+            pad = (self.u * np.maximum(np.abs(b.lo), np.abs(b.hi)) + self.eta
+                   + 4 * np.finfo(LD).eps * np.maximum(np.abs(a.lo), np.abs(a.hi)))
         must = a.must | b.must | ((b.lo == 0) & (b.hi == 0)) | (np.isinf(a.lo) & (a.lo == a.hi))
         out = self.iv(lo - pad, hi + pad, a.may | b.may | must, must)
         return self.unknown((zero | ~finite) & ~must, out)
