@@ -147,7 +147,8 @@ def _on_dask(jobs, pending, workers, scheduler, retries, report, b) -> None:
     cluster = client = None
     try:
         if scheduler is None:
-            cluster, client = local_cluster(min(workers or cores(), len(pending)), retries)
+            n = min(workers or cores(), len(pending))
+            cluster, client = local_cluster(n, retries)
         else:
             client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
         by_host = _workers_by_host(client)
@@ -161,10 +162,24 @@ def _on_dask(jobs, pending, workers, scheduler, retries, report, b) -> None:
 
         futures = {submit(k): k for k in pending}
         done = as_completed(futures)
-        for future in done:
+        watch = _WorkerWatch(client, None if cluster is None else (cluster, n), retries)
+        while not done.is_empty():
+            if not done.has_ready():
+                if watch.gave_up():  # no worker left: the frames still waiting fail
+                    for k in set(futures.values()) - set(report.rendered) - set(
+                            report.skipped) - set(report.failed):
+                        report.failed[k] = watch.reason
+                        b.update(1)
+                    break
+                time.sleep(POLL_S)
+                continue
+            future = next(done)
             k = futures[future]
             if future.status == "finished":
-                _record(report, k, future.result())
+                result = future.result()
+                _record(report, k, result)
+                if result.get("recycled"):  # it grew: a fresh process (frames.worker)
+                    client.restart_workers([result["recycled"]], raise_for_error=False)
             elif future.status != "error" and lost[k] < retries:
                 # cancelled or lost without an error of its own (its worker was restarting
                 # as the task reached it): submitted again, as a retry
@@ -182,6 +197,46 @@ def _on_dask(jobs, pending, workers, scheduler, retries, report, b) -> None:
             client.close()
         if cluster is not None:
             cluster.close()
+
+
+#: Seconds between looks at a frame run's progress.
+POLL_S = 0.25
+#: Seconds without any Dask worker after which a run's own cluster gets new workers (a
+#: nanny can lose a restart: distributed's graceful restart races with its own watch), and
+#: after which, on any cluster, the frames still waiting are reported as failed.
+NO_WORKER_GRACE_S = 20.0
+NO_WORKER_GIVE_UP_S = 300.0
+
+
+_GONE = ("closing", "closing_gracefully", "closed", "failed")
+
+
+class _WorkerWatch:
+    """Whether a run still has Dask workers: ``cluster`` (a run's own LocalCluster and its
+    size) is scaled back up after :data:`NO_WORKER_GRACE_S` without any, up to
+    ``retries + 1`` times; :meth:`gave_up` after :data:`NO_WORKER_GIVE_UP_S`."""
+
+    def __init__(self, client, cluster, retries: int):
+        self.client, self.cluster, self.left = client, cluster, retries + 1
+        self.since = None
+        self.reason = (f"no Dask worker was left to render it for {NO_WORKER_GIVE_UP_S:g} s "
+                       "(every worker died or was restarted and did not come back); render "
+                       "it again, or here with workers=0")
+
+    def gave_up(self) -> bool:
+        if self.client.scheduler_info().get("workers"):
+            self.since = None
+            return False
+        now = time.monotonic()
+        self.since = self.since or now
+        if self.cluster is not None and self.left and now - self.since > NO_WORKER_GRACE_S:
+            cluster, n = self.cluster
+            if any(str(w.status).split(".")[-1] in _GONE for w in cluster.workers.values()):
+                cluster.scale(0)  # a closed nanny keeps its place: make room for new ones
+            cluster.scale(n)
+            self.left -= 1
+            self.since = now
+        return now - self.since > NO_WORKER_GIVE_UP_S
 
 
 def local_cluster(n: int, retries: int = 2):

@@ -6,8 +6,8 @@ jobs (a time series' 4-D file is read once per worker).
 bpy holds one scene per process and is not thread-safe, so jobs in one process run one after
 the other whatever the worker's thread count. Blender keeps every grid file it rendered
 loaded until its process ends (docs/robustness.md), so a worker that has grown by
-:func:`growth_limit` since its first job is restarted by its nanny after the job: a long
-time series of large grids does not fill the machine.
+:func:`growth_limit` since its first job is paused after the job and restarted by its
+nanny at the runner's request: a long time series of large grids does not fill the machine.
 """
 
 from __future__ import annotations
@@ -32,6 +32,8 @@ _LOCK = threading.Lock()
 _PINNED = False
 #: This worker's resident MiB after its first job.
 _BASELINE = None
+#: Whether this worker has asked for a fresh process (once: it is paused until then).
+_RESTARTING = False
 
 
 def run(job: dict, workers_by_host: dict | None = None) -> dict:
@@ -106,25 +108,31 @@ def growth_limit(workers_here: int) -> float:
     return max(1024.0, memory / max(1, workers_here) / 4)
 
 
-def _recycle_if_grown(workers_here: int) -> bool:
-    """After a job: restart this worker (gracefully: its result is delivered first) when it
-    has grown past :func:`growth_limit` since its first job ended; whether it will be."""
-    global _BASELINE
+def _recycle_if_grown(workers_here: int) -> str | None:
+    """After a job: when this worker has grown past :func:`growth_limit` since its first job
+    ended, pause it (no further task reaches it) and return its address, which the runner
+    restarts through its nanny once it has the result (Client.restart_workers); else None.
+
+    The worker does not close itself: distributed's graceful restart
+    (``close_gracefully(restart=True)``) races with the scheduler dropping the worker, and
+    when it loses, the nanny closes for good."""
+    global _BASELINE, _RESTARTING
     try:
         now = resident_mib()
     except OSError:  # no /proc (not Linux): never restarted
-        return False
+        return None
     if _BASELINE is None:
         _BASELINE = now
-        return False
-    if now - _BASELINE <= growth_limit(workers_here):
-        return False
+        return None
+    if _RESTARTING or now - _BASELINE <= growth_limit(workers_here):
+        return None
     from distributed import get_worker
+    from distributed.core import Status
 
+    _RESTARTING = True
     worker = get_worker()
-    worker.loop.add_callback(worker.close_gracefully, restart=True,
-                             reason="volplot: a fresh process frees the grids Blender keeps")
-    return True
+    worker.loop.add_callback(setattr, worker, "status", Status.paused)
+    return worker.address
 
 
 def _volume(job: FrameJob):

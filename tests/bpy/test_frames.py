@@ -224,3 +224,48 @@ def test_a_script_without_a_main_guard_gets_a_clear_error(tmp_path):
     assert last.startswith("volplot.frames.jobs.JobsError: the Dask worker processes did not "
                            "start") and 'if __name__ == "__main__":' in last, proc.stderr[-3000:]
     assert not list((tmp_path / "out").iterdir())
+
+
+def test_a_run_left_without_workers_gets_new_ones_or_reports_its_frames(tmp_path,
+                                                                      monkeypatch):
+    """It used to wait for ever: its own cluster is scaled back up after a grace period;
+    on a cluster of someone else's the waiting frames are reported failed, by name."""
+    from distributed import Client, LocalCluster
+
+    from volplot.frames import runner
+
+    monkeypatch.setattr(runner, "NO_WORKER_GRACE_S", 5.0)  # more than a worker takes to start
+    monkeypatch.setattr(runner, "NO_WORKER_GIVE_UP_S", 12.0)
+
+    def retire_at_first_submit(client):  # as if every worker died under the first frame
+        submit = client.submit
+
+        def wrapped(*args, **kw):
+            future = submit(*args, **kw)
+            if not getattr(client, "retired", False):
+                client.retired = True
+                client.retire_workers(list(client.scheduler_info()["workers"]),
+                                      close_workers=True)
+            return future
+
+        client.submit = wrapped
+
+    made = runner.local_cluster
+
+    def own(n, retries=2):
+        cluster, client = made(n, retries)
+        retire_at_first_submit(client)
+        return cluster, client
+
+    monkeypatch.setattr(runner, "local_cluster", own)
+    jobs = _jobs(tmp_path, n=2)
+    report = render_frames(jobs, workers=1)
+    assert report.ok and sorted(report.rendered) == [0, 1], str(report)
+    (tmp_path / "other").mkdir()
+    jobs = _jobs(tmp_path / "other", n=2)
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None,
+                      silence_logs=50) as cluster, Client(cluster) as client:
+        retire_at_first_submit(client)
+        report = render_frames(jobs, scheduler=client)
+    assert sorted(report.failed) == [0, 1], str(report)
+    assert all("no Dask worker was left" in why for why in report.failed.values())
