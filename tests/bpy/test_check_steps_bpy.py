@@ -1,5 +1,6 @@
 """A check picks its steps from its own pilot renders (volplot.check_step): coarse for a
-smooth scene, ¼ voxel for a sharp one, and agrees with the integral either way."""
+smooth scene, the finest (⅛ voxel) for a sharp one, and agrees with the integral either
+way."""
 
 import numpy as np
 
@@ -21,5 +22,6 @@ def test_smooth_scene_is_checked_at_a_coarse_step_and_a_sharp_one_at_a_fine_one(
                      cmap=TransferFunction.from_colormap("gray", vmin=0, vmax=1, unit_distance=0.1,
                                                          opacity=("linear", {"high": 0.3})),
                      view="iso", resolution=(64, 64), fit="grid", empty=True)
-    assert q.check_step_rate() == 0.25  # measured: 5e-3 at step rate 1, 3.7e-4 at ¼
+    # measured: 5e-3 at step rate 1, 3.7e-4 at ¼: none within the 3e-5 budget, so the finest
+    assert q.check_step_rate() == 0.125
     assert q.check().rmse < 1e-3
