@@ -25,6 +25,7 @@ from matplotlib.patches import Patch
 from ..colorspace import linear_to_srgb
 from ..errors import TransferFunctionError
 from ..transfer import TransferFunction
+from .overlays import true_minus
 
 ORIENTATIONS = ("vertical", "horizontal")
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
@@ -71,7 +72,7 @@ def _tick_texts(values, power: int = 0) -> list[str]:
     scaled = [float(v) / 10.0**power for v in values]
     decimals = max((len(t.partition(".")[2]) for t in (f"{x:.10g}" for x in scaled)
                     if "e" not in t), default=0)
-    return [f"{x:.{decimals}f}".replace("-", "−") for x in scaled]
+    return [true_minus(f"{x:.{decimals}f}") for x in scaled]
 
 
 def _tick_power(tf) -> int:

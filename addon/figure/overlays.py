@@ -48,7 +48,12 @@ def number_text(v) -> str:
     >>> number_text(-0.5), number_text(2.0)
     ('−0.5', '2')
     """
-    return f"{v:g}".replace("-", "−")
+    return true_minus(f"{v:g}")
+
+
+def true_minus(text: str) -> str:
+    """``text`` with its hyphens as minus signs (U+2212), as figures print numbers."""
+    return text.replace("-", "−")
 
 
 def pixels_per_unit(camera, at=None) -> float:
