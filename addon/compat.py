@@ -34,6 +34,28 @@ def set_volume_integration(cycles, biased: bool, step_rate: float) -> None:
                           "(Blender 5.0 added them); use a biased preset such as 'check'")
 
 
+def has_denoiser() -> bool:
+    """Whether this build's Cycles has OpenImageDenoise (the bpy wheel has; Debian's 4.3
+    has not, a build difference)."""
+    import _cycles
+
+    return bool(getattr(_cycles, "with_openimagedenoise", False))
+
+
+def set_denoising(cycles, denoise: bool) -> None:
+    """OpenImageDenoise with albedo and normal guides, or no denoising."""
+    cycles.use_denoising = denoise
+    if not denoise:
+        return
+    if not has_denoiser():
+        raise RenderError(f"this Blender ({bpy.app.version_string}) was built without "
+                          "OpenImageDenoise, so it cannot denoise: render with denoise=False "
+                          "and more samples")
+    cycles.denoiser = "OPENIMAGEDENOISE"
+    cycles.denoising_input_passes = "RGB_ALBEDO_NORMAL"
+    cycles.denoising_prefilter = "ACCURATE"
+
+
 def set_sampling_pattern(cycles, pattern: str) -> None:
     """Cycles' sample pattern, where this Blender offers it (new scenes default to
     Automatic, the factory startup file to Tabulated Sobol: name it, so that every scene

@@ -18,7 +18,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from . import label_maps
+from . import compat, label_maps
 from .camera import Camera
 from .cycles import RenderResult, render
 from .errors import SceneError, VolumeError
@@ -48,9 +48,11 @@ from .volume import Volume, as_volume
 
 #: Reference caster step, in voxels, for checks: its own error stays far below 1e-4.
 CHECK_STEP = 0.125
-#: Scattering events Cycles follows in lit figures, and the samples they need at least.
+#: Scattering events Cycles follows in lit figures, and the samples they need at least,
+#: denoised (OpenImageDenoise: 8 samples denoised are smoother than 128 plain ones,
+#: docs/rendering.md) or, where the build has no denoiser, plain.
 LIT_BOUNCES = 4
-LIT_SAMPLES = 64
+LIT_SAMPLES = {True: 16, False: 64}
 #: Data-block collections a plot adds to; a failed plot removes what it added (objects first).
 _CREATED = ("scenes", "objects", "volumes", "materials", "cameras", "lights", "worlds")
 #: Options of the reference caster's set-up (the rest are per-render options).
@@ -101,12 +103,15 @@ class Plot:
 
     def render(self, preset: str = "publication", path=None, resolution=None, samples=None,
                **changes) -> RenderResult:
-        """Render with Cycles; ``path`` (PNG, EXR or TIFF) is written atomically."""
+        """Render with Cycles; ``path`` (PNG, EXR or TIFF) is written atomically. Lit plots
+        are denoised where the build can (``denoise=False`` turns it off)."""
         paths = [path] if path else []
         if self.mode == "lit":  # scattering is stochastic: Cycles' own sampling, no grid
             changes.setdefault("volume_bounces", LIT_BOUNCES)
             changes.setdefault("supersample", 1)
-            samples = samples or max(preset_settings(preset).samples, LIT_SAMPLES)
+            denoise = changes.setdefault("denoise", compat.has_denoiser())
+            samples = samples or max(preset_settings(preset).samples,
+                                     LIT_SAMPLES[bool(denoise)])
         return render(preset, scene=self.scene, resolution=resolution, samples=samples,
                       paths=paths, **changes)
 

@@ -154,7 +154,7 @@ def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check
             result = p.render(settings, path=output if bare else None)
             seconds += result.seconds
             panels.append(Panel(result.rgba, panel_camera(camera, result.rgba, bounds), tf,
-                                bounds=bounds, units=volume.units,
+                                bounds=bounds, units=volume.length_units,
                                 label=own["label"] or tf.color_field or volume.name,
                                 space=own["space"],
                                 value_units=str(volume.provenance.get("value_units") or ""),

@@ -56,6 +56,9 @@ class RenderSettings:
     # filter-sampling noise (volplot.pixel_filter)
     supersample: int = 1
     seed: int = 0
+    # OpenImageDenoise on the finished image (lit figures: path-traced scattering is
+    # noisy); a denoised image is no longer the integral, so no checked preset denoises
+    denoise: bool = False
     background: tuple[float, float, float] | str = (0.0, 0.0, 0.0)  # or "transparent"
     file_format: str = "OPEN_EXR"  # OPEN_EXR | PNG | TIFF
     color_depth: str = "32"
@@ -65,6 +68,8 @@ class RenderSettings:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, Integral) or value < least:
                 raise RenderError(f"{name} must be a whole number ≥ {least}, got {value!r}")
+        if not isinstance(self.denoise, bool):
+            raise RenderError(f"denoise must be True or False, got {self.denoise!r}")
         for name in ("step_rate", "filter_width"):
             value = getattr(self, name)
             if not (isinstance(value, Real) and value > 0):

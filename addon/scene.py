@@ -793,7 +793,7 @@ def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings
     if settings.adaptive_threshold is not None:  # figures: samples go where the noise is
         c.adaptive_threshold = settings.adaptive_threshold
         c.adaptive_min_samples = 0
-    c.use_denoising = False
+    compat.set_denoising(c, settings.denoise)
     c.sample_clamp_direct = 0.0
     c.sample_clamp_indirect = 0.0
     c.pixel_filter_type = settings.pixel_filter

@@ -20,6 +20,8 @@ from contextlib import contextmanager
 
 import bpy
 
+from . import compat
+
 #: The setting groups a render may change, as attribute paths from the scene.
 STRUCTS = ("render", "render.image_settings", "render.image_settings.view_settings",
            "render.image_settings.display_settings", "cycles", "view_settings",
@@ -27,9 +29,11 @@ STRUCTS = ("render", "render.image_settings", "render.image_settings.view_settin
 #: Pointers a render may change (restored as data-blocks, not copied).
 POINTERS = ("world",)
 _SCALARS = {"BOOLEAN", "INT", "FLOAT", "STRING", "ENUM"}
-#: Settings no render changes whose reading makes noise: builds without OpenImageDenoise
-#: (Debian's) hold a denoiser value their enum lacks, and Blender warns on every read.
-_UNTOUCHED = {("cycles", "denoiser"), ("cycles", "preview_denoiser")}
+#: Settings whose reading makes noise where no render changes them: builds without
+#: OpenImageDenoise (Debian's) hold a denoiser value their enum lacks, and Blender warns on
+#: every read. Builds with it (where lit renders set the denoiser) borrow them too.
+_UNTOUCHED = set() if compat.has_denoiser() else {("cycles", "denoiser"),
+                                                  ("cycles", "preview_denoiser")}
 
 
 def _resolve(scene, path: str):

@@ -223,6 +223,18 @@ class Volume:
         return np.stack([lo, hi])
 
     @property
+    def length_units(self) -> str:
+        """The unit figures give world lengths in: ``units``; without units, "voxels" where
+        the spacing is 1 (a length counts voxels), else "" (plain coordinates).
+
+        >>> Volume.from_array(np.ones((2, 2, 2))).length_units
+        'voxels'
+        """
+        if self.units:
+            return self.units
+        return "voxels" if all(s == 1 for s in self.spacing) else ""
+
+    @property
     def default_unit_distance(self) -> float:
         """Opacity unit distance as in VTK/PyVista (see :func:`default_unit_distance`)."""
         return default_unit_distance(self.shape, self.spacing)

@@ -141,11 +141,12 @@ def main() -> None:
     # inside Blender (blender -b --python this.py -- --quick) the script's own arguments
     # follow '--'
     args = ap.parse_args(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else None)
-    n, size, samples, lit_samples = (32, 64, 4, 4) if args.quick else (96, 400, 32, 32)
+    n, size, samples, lit_samples = (32, 64, 4, 4) if args.quick else (96, 400, 32, None)
     volume = volplot.Volume.from_expression(FUNCTION, BOUNDS, (n, n, n))
 
     iso = isosurface(volume, size)
-    # two scattering events and a coarser step suffice for an opaque skin (and halve the time)
+    # two scattering events and a coarser step suffice for an opaque skin (and halve the
+    # time); lit renders are denoised, so the plot's own sample count (16) leaves no grain
     iso_rgba = iso.render("publication", samples=lit_samples, background="transparent",
                           volume_bounces=2, step_rate=2.0).rgba
     vr = volume_rendering(volume, size)

@@ -30,6 +30,8 @@ from . import overlays
 
 #: Column widths (mm) of the common journal layouts (Nature, Science and Cell agree to 1 mm).
 WIDTHS_MM = {"single": 89.0, "one-and-half": 120.0, "double": 183.0}
+#: The smallest text a figure draws (points): journals ask for 5–7 pt (Nature: 5 pt at least).
+MIN_FONT_PT = 5.0
 FORMATS = (".png", ".tif", ".tiff", ".pdf", ".svg")
 _MM = 1 / 25.4
 
@@ -184,22 +186,28 @@ def _draw_overlays(ax, panel: Panel, scalebar: bool, axes: bool, font_size: floa
     aligned = overlays.axis_aligned(panel.camera) is not None
     if scalebar:
         drawn["scalebar"] = overlays.draw_scalebar(ax, panel.camera, panel.units,
-                                                   fontsize=font_size - 1)
+                                                   fontsize=_smaller(font_size, 1))
     if axes and aligned:
         drawn["axes"] = overlays.draw_frame_axes(ax, panel.camera, panel.units,
-                                                 fontsize=font_size - 0.5, color=ink)
+                                                 fontsize=_smaller(font_size, 0.5), color=ink)
     elif axes:
         if panel.bounds is None:
             raise FigureError("axes need the data's bounds (Panel.bounds = (lo, hi))")
         drawn["axes"] = overlays.draw_axes(ax, panel.camera, panel.bounds, panel.units,
-                                           fontsize=font_size - 1.5)
+                                           fontsize=_smaller(font_size, 1.5))
     if panel.space and aligned:
         drawn["orientation"] = overlays.draw_side_letters(ax, panel.camera, panel.space,
                                                           fontsize=font_size)
     elif panel.space:
         drawn["orientation"] = overlays.draw_orientation(ax, panel.camera, panel.space,
-                                                         fontsize=font_size - 1)
+                                                         fontsize=_smaller(font_size, 1))
     return drawn
+
+
+def _smaller(font_size: float, by: float) -> float:
+    """A secondary text's size: ``by`` points below the figure's, but not below
+    :data:`MIN_FONT_PT` (unless the figure's own size is smaller)."""
+    return min(font_size, max(MIN_FONT_PT, font_size - by))
 
 
 def _colorbar(cax, panel: Panel, orientation: str, font_size: float, ink) -> None:
@@ -212,16 +220,16 @@ def _colorbar(cax, panel: Panel, orientation: str, font_size: float, ink) -> Non
         c0, c1 = tf.color_range     # a function of these values
         tf = tf.replace(color_field=None, color_range=None, vmin=c0, vmax=c1, scale="linear")
         units, opacity = None, False
-    with rc_context({"font.size": font_size - 1, "text.color": ink, "axes.labelcolor": ink,
+    with rc_context({"font.size": _smaller(font_size, 1), "text.color": ink, "axes.labelcolor": ink,
                      "xtick.color": ink, "ytick.color": ink, "axes.edgecolor": ink}):
         draw_colorbar(cax, tf, label=label, units=units, orientation=orientation,
                       opacity=opacity)
     data, across = ("y", "x") if orientation == "vertical" else ("x", "y")
     # sizes fixed now: relative ones ("small") would resolve against rcParams when saved
-    cax.tick_params(axis=data, labelsize=font_size - 1)
-    cax.tick_params(axis=across, labelsize=font_size - 2.5)
-    getattr(cax, f"{data}axis").label.set_fontsize(font_size - 0.5)
-    getattr(cax, f"{across}axis").label.set_fontsize(font_size - 2)
+    cax.tick_params(axis=data, labelsize=_smaller(font_size, 1))
+    cax.tick_params(axis=across, labelsize=_smaller(font_size, 1.5))
+    getattr(cax, f"{data}axis").label.set_fontsize(_smaller(font_size, 0.5))
+    getattr(cax, f"{across}axis").label.set_fontsize(_smaller(font_size, 1))
 
 
 def save(fig, path, dpi: float = 300, metadata: dict | None = None, depth: int = 8) -> Path:

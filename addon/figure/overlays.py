@@ -110,7 +110,7 @@ def draw_scalebar(ax, camera, units: str = "", fraction: float = 0.25, length=No
     x0, y = x1 - pixels, h - 0.5 - pad
     (line,) = ax.plot([x0, x1], [y, y], color=color, linewidth=2, solid_capstyle="butt",
                       path_effects=_halo(color))
-    label = f"{length:g} {units}".strip()
+    label = f"{length:g} {'voxel' if units == 'voxels' and length == 1 else units}".strip()
     if camera.projection != "ORTHO":
         label += " (at centre)"
     right = location == "lower right"

@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import CameraError, ProvenanceError, TransferFunctionError
 from ..version import __version__
 from .jsonable import plain
-from .schema import FIELDS, SCHEMA, validate
+from .schema import FIELDS, RENDER_ADDED, SCHEMA, validate
 
 #: Render settings that change how fast an image is made, not the image (ignored by matches).
 _SPEED_ONLY = ("threads",)
@@ -158,8 +158,12 @@ def matches(recipe_a: Recipe, recipe_b: Recipe) -> bool:
     def job_input(d):
         return {k: v for k, v in d.items() if k not in ("path", "absolute", "note")}
 
-    def job_render(d):
-        return {k: v for k, v in d.items() if k not in _SPEED_ONLY}
+    from ..render_settings import RenderSettings
+
+    added = {k: RenderSettings.__dataclass_fields__[k].default for k in RENDER_ADDED}
+
+    def job_render(d):  # a sidecar older than a setting rendered with its default
+        return {k: v for k, v in {**added, **d}.items() if k not in _SPEED_ONLY}
 
     return (job_input(recipe_a.input) == job_input(recipe_b.input)
             and job_render(recipe_a.render) == job_render(recipe_b.render)

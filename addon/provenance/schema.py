@@ -61,6 +61,8 @@ RENDER_FIELDS = {
     "adaptive_threshold": ("a number or null", _or_none(_is_num)), "supersample": _INT,
     "background": ("three numbers or a string", lambda v: _is_str(v) or _VEC3[1](v)),
     "file_format": _STR, "color_depth": _STR}
+#: RenderSettings fields added after schema 1's first sidecars (absent in those).
+RENDER_ADDED = {"denoise": ("true or false", lambda v: isinstance(v, bool))}
 
 
 def _is_dict(v) -> bool:
@@ -72,12 +74,14 @@ def _short(v) -> str:
     return text if len(text) <= 60 else text[:57] + "…"
 
 
-def _check_fields(d, spec: dict, name: str, source: str) -> None:
+def _check_fields(d, spec: dict, name: str, source: str, added: dict | None = None) -> None:
     if not isinstance(d, dict):
         raise ProvenanceError(f"{source}: key {name!r} should be an object, got {_short(d)}")
-    for key, (what, test) in spec.items():
+    for key, (what, test) in {**spec, **(added or {})}.items():
         if key not in d:
-            raise ProvenanceError(f"{source}: key '{name}.{key}' is missing")
+            if key in spec:
+                raise ProvenanceError(f"{source}: key '{name}.{key}' is missing")
+            continue
         if not test(d[key]):
             raise ProvenanceError(f"{source}: key '{name}.{key}' should be {what}, "
                                   f"got {_short(d[key])}")
@@ -137,7 +141,7 @@ def validate(d, source: str) -> None:
             raise ProvenanceError(f"{source}: key {key!r} is missing")
     _check_input(d["input"], source)
     _check_fields(d["camera"], CAMERA_FIELDS, "camera", source)
-    _check_fields(d["render"], RENDER_FIELDS, "render", source)
+    _check_fields(d["render"], RENDER_FIELDS, "render", source, RENDER_ADDED)
     for key, what, test in (("figure", "an object or null", _or_none(_is_dict)),
                             ("versions", "an object", _is_dict),
                             ("created", "a string", _is_str)):

@@ -271,3 +271,16 @@ def test_a_render_much_smaller_than_its_panel_warns(empty_scene, tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         p.figure(tmp_path / "b.png", samples=1, colorbar=True, dpi=30)  # 79 pixels: enough
+
+
+def test_an_array_figure_gives_lengths_in_voxels(empty_scene, tmp_path):
+    import volplot
+
+    z, y, x = np.mgrid[:20, :20, :20]
+    blob = np.exp(-((x - 10.0) ** 2 + (y - 9.0) ** 2 + (z - 10.0) ** 2) / 20).astype(np.float32)
+    p = volplot.plot(blob, resolution=(48, 40), empty=True)
+    result = p.figure(tmp_path / "f.svg", views=["+z"], samples=1, scalebar=True, axes=True)
+    root = ET.parse(result.output).getroot()
+    texts = ["".join(t.itertext()) for t in root.iter() if t.tag.endswith("text")]
+    assert any(t.endswith(" voxels") and t[0].isdigit() for t in texts), texts  # the bar
+    assert any("(voxels)" in t for t in texts), texts  # the axes' names

@@ -1,6 +1,7 @@
 """Lit mode: a shaded figure where the volume scatters a key light (not an integral plot)."""
 
 import numpy as np
+import pytest
 
 import volplot
 from volplot.scene import read_material
@@ -36,3 +37,53 @@ def test_emission_plot_is_symmetric_under_the_same_light(empty_scene):
     volplot.scene.add_key_light((-1.0, 0.0, 0.0))
     img = p.render("check").rgba[..., :3].mean(axis=2)
     np.testing.assert_allclose(img[18:30, 28:40].mean(), img[18:30, 8:20].mean(), rtol=1e-3)
+
+
+def _lit_blob(resolution=48):
+    tf = TransferFunction.from_colormap("bone", vmin=0, vmax=1, opacity=("linear",
+                                        {"high": 0.9}), unit_distance=0.05)
+    return volplot.plot("exp(-(x*x + y*y + z*z) * 6)", bounds=((-1, 1),) * 3,
+                        shape=(32, 32, 32), cmap=tf, view="+z", projection="ORTHO",
+                        resolution=(resolution, resolution), mode="lit",
+                        light=(-1.0, 0.0, 0.0))
+
+
+def _grain(img):
+    """Pixel-to-pixel noise inside the blob: the spread of each pixel's difference from
+    its neighbours' mean (the blob's shading varies slowly)."""
+    core = img[14:34, 14:34]
+    around = (img[13:33, 14:34] + img[15:35, 14:34] + img[14:34, 13:33] + img[14:34, 15:35]) / 4
+    return float(np.std(core - around))
+
+
+def test_lit_renders_are_denoised_and_the_user_settings_stay(empty_scene, artifacts):
+    from volplot import compat
+
+    assert compat.has_denoiser()  # the bpy wheel's Cycles has OpenImageDenoise
+    p = _lit_blob()
+    c = p.scene.cycles
+    # the user's choices (OpenImageDenoise is this build's only denoiser)
+    c.use_denoising, c.denoising_input_passes, c.denoising_prefilter = True, "RGB", "NONE"
+    plain = p.render("preview", resolution=(48, 48), samples=4, denoise=False,
+                     path=artifacts / "plain.png")
+    denoised = p.render("preview", resolution=(48, 48), samples=4,
+                        path=artifacts / "denoised.png")
+    assert denoised.settings.denoise and not plain.settings.denoise
+    a, b = (r.rgba[..., :3].mean(axis=2) for r in (plain, denoised))
+    assert _grain(b) < 0.5 * _grain(a), (_grain(a), _grain(b))
+    np.testing.assert_allclose(b[14:34, 14:34].mean(), a[14:34, 14:34].mean(), rtol=0.1)
+    assert (c.use_denoising, c.denoising_input_passes, c.denoising_prefilter) == \
+        (True, "RGB", "NONE")
+
+
+def test_without_a_denoiser_lit_renders_take_more_samples(empty_scene, monkeypatch):
+    from volplot import compat, plotting
+    from volplot.errors import RenderError
+
+    monkeypatch.setattr(compat, "has_denoiser", lambda: False)
+    p = _lit_blob(8)
+    result = p.render("preview", resolution=(8, 8))
+    assert not result.settings.denoise
+    assert result.settings.samples == plotting.LIT_SAMPLES[False] > plotting.LIT_SAMPLES[True]
+    with pytest.raises(RenderError, match="without OpenImageDenoise.*denoise=False"):
+        p.render("preview", resolution=(8, 8), denoise=True)

@@ -54,6 +54,13 @@ def test_scalebar_orthographic_is_exact():
     assert bar["text"].get_text() == "1 mm"
 
 
+@pytest.mark.parametrize("length, text", [(1, "1 voxel"), (2, "2 voxels")])
+def test_a_scalebar_in_voxels_counts_them(length, text):
+    fig, ax = image_axes(ORTHO)
+    assert overlays.draw_scalebar(ax, ORTHO, "voxels", length=length)["text"].get_text() \
+        == text
+
+
 def test_scalebar_perspective_holds_at_the_target_depth():
     fig, ax = image_axes(PERSP)
     bar = overlays.draw_scalebar(ax, PERSP, "µm", fraction=0.3)
@@ -335,3 +342,24 @@ def test_panel_camera_matches_the_image_and_the_data_depth():
     assert shown.resolution == (256, 144)
     assert pixels_per_unit(shown) == pytest.approx(pixels_per_unit(framed) * 256 / 1920,
                                                    rel=1e-6)
+
+
+@pytest.mark.parametrize("colorbar", ["shared", "each"])
+def test_no_figure_text_is_below_the_journal_minimum(colorbar):
+    """Every text a figure draws (tick labels of the opacity axis included) is at least
+    5 pt, journals' smallest."""
+    from matplotlib.text import Text
+
+    from volplot.transfer import TransferFunction
+
+    tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1)
+    panels = [Panel(_panel(k).image, ORTHO, tf, bounds=((-1, -1, -1), (1, 1, 1)), units="mm",
+                    title=f"view {k}") for k in range(2)]
+    fig = compose(panels, width="single", colorbar=colorbar, scalebar=True, axes=True,
+                  title="two views")
+    fig.draw_without_rendering()  # makes the tick labels
+    sizes = {t.get_text(): t.get_fontsize() for t in fig.findobj(Text)
+             if t.get_visible() and t.get_text().strip()}
+    assert "opacity" in sizes and "1" in sizes
+    small = {text: size for text, size in sizes.items() if size < layout.MIN_FONT_PT}
+    assert not small, small

@@ -451,7 +451,23 @@ def test_unreadable_sidecars_name_the_file(tmp_path):
 def test_the_validation_tables_cover_every_camera_and_render_field():
     schema = provenance.schema
     assert set(schema.CAMERA_FIELDS) == {f.name for f in dataclasses.fields(Camera)}
-    assert set(schema.RENDER_FIELDS) == {f.name for f in dataclasses.fields(RenderSettings)}
+    assert set(schema.RENDER_FIELDS) | set(schema.RENDER_ADDED) == \
+        {f.name for f in dataclasses.fields(RenderSettings)}
+    assert not set(schema.RENDER_FIELDS) & set(schema.RENDER_ADDED)
+
+
+def test_a_sidecar_older_than_a_render_setting_reads_and_matches_its_default(tmp_path,
+                                                                              volume_file):
+    """A sidecar without ``render.denoise`` (written before it existed) validates, reads
+    the default and matches a new recipe of the same job; a bad value is refused."""
+    recipe = recipe_for(volume_file, tmp_path)
+    d = json.loads(json.dumps(recipe.to_dict()))
+    assert d["render"]["denoise"] is False
+    old = {**d, "render": {k: v for k, v in d["render"].items() if k != "denoise"}}
+    back = Recipe.from_dict(old, "old.json")
+    assert back.settings().denoise is False and matches(back, recipe)
+    with pytest.raises(ProvenanceError, match="'render.denoise' should be true or false"):
+        Recipe.from_dict({**d, "render": {**d["render"], "denoise": "yes"}}, "bad.json")
 
 
 def test_versions_reads_blender_only_when_it_is_already_imported(monkeypatch):

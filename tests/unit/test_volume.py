@@ -186,3 +186,14 @@ def test_a_misspelt_path_is_said_to_be_no_file_rather_than_a_bad_expression(tmp_
     with pytest.raises(ExpressionError, match=r"unknown name 'q'") as raised:
         as_volume("x*y + q", bounds=((-1, 1),) * 3, shape=(4, 4, 4))
     assert "file" not in str(raised.value)  # an expression with a typo is not a path
+
+
+@pytest.mark.parametrize("spacing, units, expected", [
+    ((1, 1, 1), "", "voxels"),       # an array's own indices
+    ((1, 1, 1), "mm", "mm"),
+    ((0.5, 0.5, 0.5), "", ""),       # plain coordinates (an expression's bounds)
+    ((1, 1, 2), "", ""),             # anisotropic: a length is no count of voxels
+])
+def test_figures_give_lengths_in_units_or_in_voxels(spacing, units, expected):
+    v = Volume.from_array(np.zeros((3, 3, 3)), spacing=spacing, units=units)
+    assert v.length_units == expected
