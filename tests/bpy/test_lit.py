@@ -56,20 +56,28 @@ def _grain(img):
     return float(np.std(core - around))
 
 
-def test_lit_renders_are_denoised_and_the_user_settings_stay(empty_scene, artifacts):
+def test_lit_renders_are_denoised_where_the_build_can(empty_scene, artifacts):
+    """Denoised on a build with OpenImageDenoise (the bpy wheel): much smoother at the same
+    samples and brightness, the user's denoising settings kept. On one without (Debian's
+    4.3, the real-Blender tier) a lit render is plain and asking to denoise is refused."""
     from volplot import compat
+    from volplot.errors import RenderError
 
-    assert compat.has_denoiser()  # the bpy wheel's Cycles has OpenImageDenoise
     p = _lit_blob()
     c = p.scene.cycles
-    # the user's choices (OpenImageDenoise is this build's only denoiser)
+    # the user's choices (OpenImageDenoise is the wheel's only denoiser on a CPU)
     c.use_denoising, c.denoising_input_passes, c.denoising_prefilter = True, "RGB", "NONE"
+    default = p.render("preview", resolution=(48, 48), samples=4,
+                       path=artifacts / "default.png")
+    if not compat.has_denoiser():
+        assert not default.settings.denoise
+        with pytest.raises(RenderError, match="without OpenImageDenoise"):
+            p.render("preview", resolution=(48, 48), samples=4, denoise=True)
+        return
     plain = p.render("preview", resolution=(48, 48), samples=4, denoise=False,
                      path=artifacts / "plain.png")
-    denoised = p.render("preview", resolution=(48, 48), samples=4,
-                        path=artifacts / "denoised.png")
-    assert denoised.settings.denoise and not plain.settings.denoise
-    a, b = (r.rgba[..., :3].mean(axis=2) for r in (plain, denoised))
+    assert default.settings.denoise and not plain.settings.denoise
+    a, b = (r.rgba[..., :3].mean(axis=2) for r in (plain, default))
     assert _grain(b) < 0.5 * _grain(a), (_grain(a), _grain(b))
     np.testing.assert_allclose(b[14:34, 14:34].mean(), a[14:34, 14:34].mean(), rtol=0.1)
     assert (c.use_denoising, c.denoising_input_passes, c.denoising_prefilter) == \
