@@ -17,6 +17,7 @@ from pathlib import Path
 
 import bpy
 import numpy as np
+from mathutils import Vector
 
 from . import compat, label_maps
 from .camera import Camera
@@ -43,6 +44,7 @@ from .scene import (
     set_camera,
     with_required_fields,
 )
+from .scene_state import shown_alone
 from .transfer import TransferFunction
 from .volume import Volume, as_volume
 
@@ -244,8 +246,9 @@ class Plot:
 
     def check_render(self, background=(0.0, 0.0, 0.0), max_side: int | None = None,
                      step_rate: float | None = None):
-        """The Cycles half of a check: (image, the camera the reference must use). Its step
-        rate is the coarsest whose error, measured on two small pilot renders, stays within
+        """The Cycles half of a check: (image, the camera the reference must use), of this
+        plot alone (the scene's other objects are hidden for it). Its step rate is the
+        coarsest whose error, measured on two small pilot renders, stays within
         volplot.check_step's budget (or ``step_rate``)."""
         if self.mode != "emission":
             raise SceneError(
@@ -258,19 +261,21 @@ class Plot:
         if max_side and max(w, h) > max_side:
             s = max_side / max(w, h)
             camera = replace(camera, resolution=(max(1, round(w * s)), max(1, round(h * s))))
-        rate = step_rate or self.check_step_rate(background, camera.resolution)
-        image = self.render("check", background=background, resolution=tuple(camera.resolution),
-                            step_rate=rate).rgba
+        with shown_alone(self.object):
+            rate = step_rate or self.check_step_rate(background, camera.resolution)
+            image = self.render("check", background=background,
+                                resolution=tuple(camera.resolution), step_rate=rate).rgba
         return image, camera
 
     def check_step_rate(self, background=(0.0, 0.0, 0.0), resolution=None) -> float:
         """The step rate of this plot's check render (volplot.check_step): two pilot renders
-        at step rates 1 and ½, at most 64 pixels on a side."""
+        of the plot alone at step rates 1 and ½, at most 64 pixels on a side."""
         from . import check_step
 
         small = check_step.pilot_resolution(resolution or read_camera(self.scene).resolution)
-        coarse, fine = (self.render("check", background=background, resolution=small,
-                                    step_rate=r).rgba for r in (1.0, 0.5))
+        with shown_alone(self.object):
+            coarse, fine = [self.render("check", background=background, resolution=small,
+                                        step_rate=r).rgba for r in (1.0, 0.5)]
         return check_step.choose(check_step.predicted_errors(coarse, fine))
 
     def check_options(self, step_voxels: float = CHECK_STEP, options=None) -> dict:
@@ -349,6 +354,8 @@ def plot(source, *, bounds=((-1.0, 1.0),) * 3, shape=(64, 64, 64), cmap: str = "
         set_camera(camera, scene)
         if mode == "lit":
             add_key_light(light, scene=scene)
+    if not empty:
+        _warn_if_crowded(obj, volume.bounds)
     return Plot(volume, tf, camera, obj, ud, tuple(clip_planes), clip_box, mode)
 
 
@@ -397,6 +404,38 @@ def frame_object(obj, view: str = "figure", projection: str = "PERSP", scene=Non
                         planes, clip_box)  # the plot's frame, not the scene's output
     set_camera(camera, scene)
     return camera
+
+
+#: Object types that Cycles draws (cameras, lights and empties do not stand in the way).
+_DRAWN = {"MESH", "CURVE", "CURVES", "SURFACE", "META", "FONT", "VOLUME", "POINTCLOUD",
+          "GREASEPENCIL", "GPENCIL"}
+
+
+def _world_box(obj) -> np.ndarray:
+    """The object's box in world space (its own transform as set, even before Blender has
+    updated matrix_world, for objects without a parent)."""
+    matrix = obj.matrix_basis if obj.parent is None else obj.matrix_world
+    corners = np.array([matrix @ Vector(c) for c in obj.bound_box])
+    return np.stack([corners.min(axis=0), corners.max(axis=0)])
+
+
+def _warn_if_crowded(obj, box) -> None:
+    """Warn when other objects of the plot's scene render inside its ``box`` (world): in a
+    script (``python`` with bpy, ``blender -b``) the factory startup's Cube stands at the
+    origin and hides a plot there, unseen until the image is opened."""
+    scene = obj.users_scene[0]
+    inside = [o.name for o in scene.objects
+              if o is not obj and o.type in _DRAWN and not o.hide_render
+              and np.all(_world_box(o)[0] <= box[1]) and np.all(_world_box(o)[1] >= box[0])]
+    if inside:
+        names = ", ".join(repr(n) for n in inside[:3]) + (" …" if len(inside) > 3 else "")
+        it, them, renders = ("it", "it", "renders") if len(inside) == 1 else \
+            ("they", "them", "render")
+        warnings.warn(f"the scene {scene.name!r} holds {names}, inside the plot's box: {it} "
+                      f"{renders} with the plot and may hide it (a script's startup scene has "
+                      "Blender's Cube at the origin); plot(..., empty=True) plots into a "
+                      f"scene of its own, or delete {them} or disable {them} in renders "
+                      "(checks render the plot alone)", stacklevel=3)
 
 
 def _unknown_argument(exc: TypeError, options: dict) -> VolumeError | None:

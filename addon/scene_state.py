@@ -119,3 +119,21 @@ def borrowed(scene):
 
             warnings.warn(f"volplot could not restore the scene settings {unrestored}",
                           stacklevel=3)
+
+
+@contextmanager
+def shown_alone(obj):
+    """``obj`` the only object its scene renders while the block runs (a check compares
+    one plot's integral: the default cube or another plot would be in Cycles' image but
+    not in the reference); the others' render visibility comes back afterwards, also
+    when the block raises. The scene camera is left as it is."""
+    scene = obj.users_scene[0]
+    others = [o for o in scene.objects
+              if o is not obj and o is not scene.camera and not o.hide_render]
+    try:
+        for o in others:
+            o.hide_render = True
+        yield obj
+    finally:
+        for o in others:
+            o.hide_render = False

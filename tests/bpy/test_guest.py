@@ -245,3 +245,49 @@ def test_the_users_own_objects_are_never_taken_over(empty_scene):
     assert mesh.type == "MESH" and user_volume.data.filepath == "/data/user/blob.vdb"
     again = volplot.plot("x+y", shape=(8, 8, 8), resolution=(8, 8), name="blob")
     assert again.object == q.object  # volplot's own plot of that name is updated in place
+
+
+def _cube(scene, size=1.0):
+    import bmesh
+
+    mesh = bpy.data.meshes.new("Cube")
+    bm = bmesh.new()
+    bmesh.ops.create_cube(bm, size=2 * size)
+    bm.to_mesh(mesh)
+    bm.free()
+    cube = bpy.data.objects.new("Cube", mesh)
+    scene.collection.objects.link(cube)
+    return cube
+
+
+def test_a_cube_in_the_plot_is_named_and_the_check_renders_the_plot_alone(empty_scene,
+                                                                          monkeypatch):
+    """A script's startup scene holds Blender's Cube at the origin: plotting there says so,
+    renders show the cube (the user's scene), and a check compares the plot alone and gives
+    the cube its visibility back, also when the check's render fails."""
+    cube = _cube(empty_scene, 0.5)
+    with pytest.warns(UserWarning, match=r"holds 'Cube', inside the plot's box.*empty=True"):
+        p = volplot.plot("exp(-4*(x*x + y*y + z*z))", shape=(24, 24, 24),
+                         resolution=(40, 40), view="+z", projection="ORTHO")
+    comparison = p.check()
+    assert comparison.rmse < 1e-3, comparison
+    assert not cube.hide_render
+    shown = p.render("check").rgba
+    alone, _ = p.check_render()
+    assert np.abs(shown - alone).max() > 0.1  # the grey cube, in front of the blob's centre
+
+    def fail(*args, **kwargs):
+        assert cube.hide_render  # hidden while the check renders
+        raise RenderError("no render today")
+
+    monkeypatch.setattr(volplot.plotting, "render", fail)
+    with pytest.raises(RenderError):
+        p.check_render(step_rate=1.0)
+    assert not cube.hide_render
+
+
+def test_a_plot_beside_other_objects_says_nothing(empty_scene, recwarn):
+    cube = _cube(empty_scene, 0.5)
+    cube.location = (5.0, 0.0, 0.0)
+    volplot.plot("exp(-4*(x*x + y*y + z*z))", shape=(8, 8, 8), resolution=(8, 8))
+    assert not [w for w in recwarn if "inside the plot's box" in str(w.message)]
