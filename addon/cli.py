@@ -140,6 +140,7 @@ def _job(args, out: Path, volume=None):
     from .volume import as_volume
 
     options = {"labels": True} if args.labels else {}
+    options.update(_data_options(args))
     expression = not render_job.names_file(args.input)
     sampling = {"bounds": ((-1, 1),) * 3, "shape": (args.voxels,) * 3} if expression else {}
     source = args.input if volume is None else None
@@ -158,7 +159,8 @@ def _job(args, out: Path, volume=None):
               len(views) > 1 else args.scalebar, "axes": args.axes,
               "title": args.title or "", "width": args.width, "dpi": args.dpi,
               "label": args.label or "", "space": args.orientation,
-              "background": _background(args.figure_background), "depth": args.depth}
+              "background": _background(args.figure_background, "--figure-background"),
+              "depth": args.depth, "names": _names(args.names)}
     folder = out.parent if str(out.parent) else Path(".")
     recipe = render_job.recipe_for(source, volume, tf, cameras, settings, figure, folder,
                                    {**sampling, **options})
@@ -318,18 +320,46 @@ def _size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def _background(text: str):
-    named = {"black": (0.0, 0.0, 0.0), "white": (1.0, 1.0, 1.0), "transparent": "transparent"}
-    if text in named:
-        return named[text]
-    try:
-        rgb = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        rgb = ()
-    if len(rgb) != 3:
-        raise VolplotError(f"--background {text!r}: use black, white, transparent or linear "
-                           "R,G,B such as 0.02,0.02,0.03")
-    return rgb
+def _data_options(args) -> dict:
+    """The reader options --spacing, --units, --name and --nan give (recorded in the
+    sidecar, so a remake reads the file the same way)."""
+    options = {}
+    if args.spacing:
+        options["spacing"] = tuple(args.spacing)
+    for key in ("units", "name"):
+        if getattr(args, key):
+            options[key] = getattr(args, key)
+    if args.nan is not None:
+        try:
+            options["nan"] = float(args.nan)
+        except ValueError:
+            if args.nan != "background":
+                raise VolplotError(f"--nan {args.nan!r}: use background or a number") from None
+            options["nan"] = "background"
+    return options
+
+
+def _names(text: str | None) -> dict | None:
+    """--names '1=cortex,2=white matter' as {1.0: 'cortex', 2.0: 'white matter'}."""
+    if not text:
+        return None
+    names = {}
+    for part in text.split(","):
+        value, sep, name = part.partition("=")
+        try:
+            names[float(value)] = name.strip()
+        except ValueError:
+            sep = ""
+        if not sep or not name.strip():
+            raise VolplotError(f"--names {text!r}: give VALUE=NAME pairs separated by commas, "
+                               "such as 1=cortex,2=white matter")
+    return names
+
+
+def _background(text: str, option: str = "--background"):
+    from .render_settings import background_value
+
+    return background_value(text, option)
 
 
 def convert(args) -> None:
@@ -475,9 +505,18 @@ def _job_arguments(r) -> None:
     tf.add_argument("--opacity-from", metavar="VALUE|P%",
                     help="transparent below this value or percentile, e.g. 60%%")
     tf.add_argument("--labels", action="store_true", help="the file is a label map")
+    tf.add_argument("--names", metavar="V=NAME,…", help="class names of a label map's "
+                    "legend, e.g. '1=cortex,2=white matter'")
     tf.add_argument("--frame", type=int, help="frame of a time series")
     tf.add_argument("--voxels", type=int, default=64, help="grid points per axis for an "
                     "expression (default 64)")
+    data = r.add_argument_group("data (override what the file says)")
+    data.add_argument("--spacing", type=float, nargs=3, metavar=("SX", "SY", "SZ"),
+                      help="voxel spacing in world units")
+    data.add_argument("--units", help="the world's length unit, e.g. mm or um")
+    data.add_argument("--name", help="the quantity, e.g. 'density' (the colorbar's label)")
+    data.add_argument("--nan", metavar="background|VALUE",
+                      help="what NaN and Inf voxels become (default: refused)")
     view = r.add_argument_group("view and render")
     view.add_argument("--view", default="figure", help="+x, -x, +y, -y, +z, -z, iso, figure")
     view.add_argument("--views", help="several views, one panel each, e.g. +x,+z,+y (with "

@@ -142,13 +142,16 @@ class Plot:
         return save(path, self.scene)
 
     def figure(self, path, views=None, projection: str = "ORTHO", preset: str = "publication",
-               samples=None, background=(0.0, 0.0, 0.0), check: bool = False, **layout):
+               samples=None, background=(0.0, 0.0, 0.0), check: bool = False,
+               figure_background="white", **layout):
         """A journal figure of this plot at ``path`` (.pdf, .svg, .png or .tif), one panel
         per view (default: the scene camera), with its provenance sidecar ``path.json``.
 
-        ``layout``: colorbar, scalebar (True, or "first" panel only), axes, title, titles,
-        label, width ("single", "double", mm), dpi, space ("RAS"/"LPS" letters) and
-        background (the figure's colour; "transparent"). With ``axes`` and no ``views`` the
+        ``background``: the renders' (linear RGB, "black", "white" or "transparent");
+        ``figure_background``: the figure's around them (the same forms). ``layout``:
+        colorbar, scalebar (True, or "first" panel only), axes, title, titles, label, names
+        (class value → name for a label map's legend), width ("single", "double", mm), dpi
+        and space ("RAS"/"LPS" letters). With ``axes`` and no ``views`` the
         scene camera's direction is refitted so that the box the axes are drawn on fits.
         Rendered in a scratch scene that is removed afterwards: this plot's scene is not
         touched.
@@ -159,12 +162,15 @@ class Plot:
         ...                colorbar=True, scalebar=True, axes=True)  # doctest: +SKIP
         """
         from . import render_job
+        from .render_settings import background_value
         from .render_settings import preset as make_preset
 
-        unknown = set(layout) - set(render_job.FIGURE_DEFAULTS) - {"titles"}
+        known = set(render_job.FIGURE_DEFAULTS) - {"background"} | {"titles"}
+        unknown = set(layout) - known
         if unknown:
             raise SceneError(f"unknown figure options {sorted(unknown)}; known: "
-                             f"{sorted(render_job.FIGURE_DEFAULTS)}")
+                             f"{sorted(known)}")
+        layout["background"] = background_value(figure_background, "figure_background")
         tf = read_material(self.object.data.materials[0])[0]
         axes = bool(layout.get("axes"))
         cameras = [read_camera(self.scene)]
@@ -180,7 +186,8 @@ class Plot:
         layout.update(clip_planes=[[list(a), list(b)] for a, b in self.clip_planes],
                       clip_box=None if self.clip_box is None else
                       [list(c) for c in self.clip_box])
-        settings = make_preset(preset, samples=samples, background=background)
+        settings = make_preset(preset, samples=samples,
+                               background=background_value(background))
         recipe = render_job.recipe_for(None, self.volume, tf, cameras, settings, layout,
                                        Path(path).parent)
         return render_job.run(recipe, path, volume=self.volume, check=check)

@@ -23,7 +23,7 @@ FIGURE_DEFAULTS = {"colorbar": False, "scalebar": False, "axes": False, "title":
                    "width": "single", "dpi": 300, "label": "", "space": None,
                    "background": [1.0, 1.0, 1.0], "panels": None, "titles": None,
                    "clip_planes": (), "clip_box": None, "panel_recipes": None,
-                   "columns": None, "depth": 8}
+                   "columns": None, "depth": 8, "names": None}
 BARE = (".png", ".tif", ".tiff", ".exr")
 FIGURES = (".png", ".tif", ".tiff", ".pdf", ".svg")
 
@@ -76,7 +76,8 @@ def run(recipe: provenance.Recipe, output, volume=None, check: bool = False,
     from .figure.layout import width_inches
 
     figure = {**FIGURE_DEFAULTS, **(recipe.figure or {})}
-    width_inches(figure["width"])  # a bad width fails before anything is rendered
+    width_inches(figure["width"])  # a bad width or names fail before anything is rendered
+    class_names(figure["names"])
     extra = [provenance.Recipe.from_dict(d, str(output)) for d in
              figure.get("panel_recipes") or []]
     sources = [(recipe, volume)] + list(zip(extra, volumes or [None] * len(extra)))
@@ -141,6 +142,7 @@ def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check
     bounds = (tuple(np.maximum(box[0], volume.bounds[0])),  # what the views frame
               tuple(np.minimum(box[1], volume.bounds[1])))
     titles = list(own.get("titles") or [])
+    names = class_names(own.get("names"))
     panels, seconds, comparison = [], 0.0, None
     with scratch():  # a scene of the job's own, removed afterwards
         # its own name: Cycles' sampling depends on the volume data-block's name, which
@@ -155,13 +157,28 @@ def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check
             seconds += result.seconds
             panels.append(Panel(result.rgba, panel_camera(camera, result.rgba, bounds), tf,
                                 bounds=bounds, units=volume.length_units,
-                                label=own["label"] or tf.color_field or volume.name,
+                                label=own["label"] or tf.color_field or volume.quantity,
                                 space=own["space"],
                                 value_units=str(volume.provenance.get("value_units") or ""),
+                                value_range=volume.value_range, names=names,
                                 title=titles[k] if k < len(titles) else ""))
         if check:
             comparison = p.check()
     return panels, seconds, comparison
+
+
+def class_names(names) -> dict | None:
+    """A legend's class value → name, from a figure option (JSON keeps keys as text)."""
+    if names is None:
+        return None
+    if not isinstance(names, dict):
+        raise JobError(f"names={names!r}: give a dict of class value → name, such as "
+                       "{1: 'cortex', 2: 'white matter'}")
+    try:
+        return {float(k): str(v) for k, v in names.items()}
+    except (TypeError, ValueError):
+        raise JobError(f"names has keys {sorted(map(str, names))} that are no class values "
+                       "(numbers)") from None
 
 
 def _camera_args(d: dict) -> dict:

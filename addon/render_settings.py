@@ -102,6 +102,27 @@ class RenderSettings:
         return replace(self, **{k: v for k, v in changes.items() if v is not None})
 
 
+#: Backgrounds by name (linear RGB), as the CLI's --background and figures take them.
+NAMED_BACKGROUNDS = {"black": (0.0, 0.0, 0.0), "white": (1.0, 1.0, 1.0),
+                     "transparent": "transparent"}
+
+
+def background_value(value, what: str = "background"):
+    """A background as linear RGB or "transparent", from a name of
+    :data:`NAMED_BACKGROUNDS`, "R,G,B" text or three numbers."""
+    if isinstance(value, str):
+        if value in NAMED_BACKGROUNDS:
+            return NAMED_BACKGROUNDS[value]
+        try:
+            value = tuple(float(v) for v in value.split(","))
+        except ValueError:
+            value = ()
+    if not _rgb(value):
+        raise RenderError(f"{what}={value!r}: use black, white, transparent or three "
+                          "non-negative linear R, G, B values such as 0.02,0.02,0.03")
+    return tuple(float(v) for v in value)
+
+
 #: Width of the Gaussian filter that samples pixel centres (the checker's rays).
 PIXEL_CENTRE_WIDTH = 0.01
 

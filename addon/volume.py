@@ -25,6 +25,10 @@ import numpy as np
 
 from .budget import check_voxels
 from .errors import ExpressionError, VolumeError
+from .units import unit_name
+
+#: The name of a volume no one named (Blender's own name for a volume grid).
+DEFAULT_NAME = "density"
 
 #: Largest integer magnitude float32 holds exactly.
 FLOAT32_EXACT_INT = 2**24
@@ -54,7 +58,7 @@ class Volume:
     data: Any
     spacing: tuple[float, float, float] = (1.0, 1.0, 1.0)
     origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    name: str = "density"
+    name: str = DEFAULT_NAME
     units: str = ""
     value_range: tuple[float, float] = (0.0, 0.0)
     provenance: dict = field(default_factory=dict)
@@ -69,7 +73,7 @@ class Volume:
         a,
         spacing=(1.0, 1.0, 1.0),
         origin=(0.0, 0.0, 0.0),
-        name: str = "density",
+        name: str = DEFAULT_NAME,
         units: str = "",
         nan: str | float | None = None,
         labels: bool = False,
@@ -137,7 +141,7 @@ class Volume:
             spacing=spacing,
             origin=origin,
             name=_check_name(name),
-            units=str(units),
+            units=unit_name(units),
             value_range=(vmin, vmax),
             provenance=prov,
             background=background,
@@ -146,7 +150,7 @@ class Volume:
 
     @classmethod
     def from_function(
-        cls, f: Callable, bounds: Bounds, shape, name: str = "density", units: str = "", **kw
+        cls, f: Callable, bounds: Bounds, shape, name: str = DEFAULT_NAME, units: str = "", **kw
     ) -> Volume:
         """Sample a vectorised callable ``f(x, y, z)`` at the grid points of ``bounds``.
 
@@ -165,7 +169,7 @@ class Volume:
 
     @classmethod
     def from_expression(
-        cls, text: str, bounds: Bounds, shape, name: str = "density", units: str = "", **kw
+        cls, text: str, bounds: Bounds, shape, name: str = DEFAULT_NAME, units: str = "", **kw
     ) -> Volume:
         """Sample an expression in x, y, z (whitelist parser, never ``eval``).
 
@@ -221,6 +225,14 @@ class Volume:
         lo = np.asarray(self.origin, float)
         hi = lo + (np.asarray(self.shape) - 1) * np.asarray(self.spacing, float)
         return np.stack([lo, hi])
+
+    @property
+    def quantity(self) -> str:
+        """What a figure calls the values: the volume's name, or where no one named it
+        "value" ("class" for a label map) rather than Blender's grid name "density"."""
+        if self.name != DEFAULT_NAME:
+            return self.name
+        return "class" if self.is_labels else "value"
 
     @property
     def length_units(self) -> str:
@@ -478,7 +490,8 @@ class _Scan:
             raise VolumeError(
                 f"{self.bad} of {int(np.prod(shape))} values are NaN or Inf (first at index "
                 f"{self.first_bad}, all within index box {lo}..{hi}); pass nan='background' to "
-                "replace them by the background value, or nan=<value> to replace them by a value"
+                "replace them by the background value, or nan=<value> to replace them by a value "
+                "(--nan background or --nan VALUE on the command line)"
             )
         if self.bad:
             prov["nan"] = {"replaced": self.bad, "with": nan}

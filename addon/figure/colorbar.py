@@ -87,7 +87,7 @@ def _tick_power(tf) -> int:
 
 
 def draw_colorbar(ax, tf, *, label=None, units=None, orientation="vertical", opacity=True,
-                  ticks=None, n=512) -> dict:
+                  ticks=None, n=512, names=None, data_range=None) -> dict:
     """Draw ``tf``'s colour ramp over [vmin, vmax] into ``ax``, in data units.
 
     The data axis (y for a vertical bar, ticks on the right; x for a horizontal one) is scaled
@@ -98,10 +98,12 @@ def draw_colorbar(ax, tf, *, label=None, units=None, orientation="vertical", opa
     against an opacity axis 0…1 across the bar (top for vertical, right for horizontal); 0
     and 1 sit just inside the bar's edges so a curve at either stays visible. A label-map TF
     (``TransferFunction.labels``/``from_classes``) gets a legend of its visible classes instead
-    (``draw_legend``; the label becomes its title).
+    (``draw_legend`` with ``names``; the label becomes its title). ``data_range``: the
+    data's (min, max); an end of the bar the data pass gets a triangle in the colour the
+    values beyond it take, so a range clipped to percentiles reads as clipped.
 
-    Returns ``{"ticks": [...], "image": AxesImage, "opacity_line": Line2D or None}`` (the
-    legend's dict for a label map).
+    Returns ``{"ticks": [...], "image": AxesImage, "opacity_line": Line2D or None,
+    "extends": ["min" and/or "max"]}`` (the legend's dict for a label map).
 
     >>> from matplotlib.figure import Figure
     >>> tf = TransferFunction.from_colormap("viridis", vmin=1, vmax=1000, scale="log")
@@ -112,7 +114,8 @@ def draw_colorbar(ax, tf, *, label=None, units=None, orientation="vertical", opa
     _check_tf(tf)
     _check_orientation(orientation)
     if class_values(tf) is not None:
-        return draw_legend(ax, tf, title=_axis_label(label, units), orientation=orientation)
+        return draw_legend(ax, tf, names, title=_axis_label(label, units),
+                           orientation=orientation)
     n = _samples(n)
     vertical = orientation == "vertical"
     data_axis, other_axis = (ax.yaxis, ax.xaxis) if vertical else (ax.xaxis, ax.yaxis)
@@ -129,13 +132,48 @@ def draw_colorbar(ax, tf, *, label=None, units=None, orientation="vertical", opa
     strip = rgb[:, None] if vertical else rgb[None]
     image = ax.imshow(strip, origin="lower", extent=(0, 1, 0, 1), transform=ax.transAxes,
                       aspect="auto", interpolation="nearest", zorder=0)
+    extends = clipped_ends(tf, data_range)
+    room = max((_extend_triangle(ax, tf, end, vertical) for end in extends), default=0.0)
     line = None
-    if opacity:
-        line = _opacity_line(ax, other_axis, tf, s, vertical)
+    if opacity:  # its axis sits at the bar's top (right) end: clear of a triangle there
+        line = _opacity_line(ax, other_axis, tf, s, vertical,
+                             pad=1.5 + (room if "max" in extends else 0.0))
     else:
         other_axis.set_ticks([])
     return {"ticks": [float(t) for t in data_axis.get_majorticklocs()], "image": image,
-            "opacity_line": line}
+            "opacity_line": line, "extends": extends}
+
+
+def clipped_ends(tf, data_range) -> list[str]:
+    """The ends of [vmin, vmax] that the data pass (by more than 1e-6 of the range)."""
+    if data_range is None:
+        return []
+    lo, hi = (float(v) for v in data_range)
+    slack = 1e-6 * (tf.vmax - tf.vmin)
+    return [end for end, passed in (("min", lo < tf.vmin - slack), ("max", hi > tf.vmax + slack))
+            if passed]
+
+
+def _extend_triangle(ax, tf, end: str, vertical: bool) -> float:
+    """A triangle past ``end`` of the bar, as tall as the bar is wide, in the colour of the
+    values beyond it (the TF's end colour); returns its height in points."""
+    from matplotlib.patches import Polygon
+
+    box = ax.get_position()
+    fw, fh = ax.figure.get_size_inches()
+    across, along = (box.width * fw, box.height * fh) if vertical else (box.height * fh,
+                                                                      box.width * fw)
+    k = across / along  # the triangle's height, in axes units along the bar
+    tip, base = (1 + k, 1.0) if end == "max" else (-k, 0.0)
+    corners = [(0, base), (1, base), (0.5, tip)]
+    if not vertical:
+        corners = [(y, x) for x, y in corners]
+    color = displayed_colors(tf, [tf.vmax if end == "max" else tf.vmin])[0]
+    spine = ax.spines["left"]
+    ax.add_patch(Polygon(corners, closed=True, transform=ax.transAxes, clip_on=False,
+                         facecolor=color, edgecolor=spine.get_edgecolor(),
+                         linewidth=spine.get_linewidth(), zorder=3))
+    return across * 72
 
 
 def draw_legend(ax, tf, names=None, *, title=None, orientation="vertical") -> dict:
@@ -275,7 +313,7 @@ def _strip_values(axis, tf, n):
     return _along(axis, tf, need) if need > n else s
 
 
-def _opacity_line(ax, axis, tf, s, vertical):
+def _opacity_line(ax, axis, tf, s, vertical, pad=1.5):
     """α(s) against the opacity axis 0…1 across the bar (data values ``s`` plus the opacity
     stops, so the curve's corners are sharp)."""
     stops = tf.opacity_positions[(tf.opacity_positions > s[0]) & (tf.opacity_positions < s[-1])]
@@ -285,7 +323,7 @@ def _opacity_line(ax, axis, tf, s, vertical):
     (line,) = ax.plot(*xy, **LINE, zorder=2)
     (ax.set_xlim if vertical else ax.set_ylim)(-OPACITY_MARGIN, 1 + OPACITY_MARGIN)
     axis.set_ticks([0, 1])
-    axis.set_tick_params(labelsize="small", length=2, pad=1.5)
+    axis.set_tick_params(labelsize="small", length=2, pad=pad)
     if vertical:
         axis.set_ticks_position("top")
         axis.set_label_position("top")

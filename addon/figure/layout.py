@@ -30,6 +30,10 @@ from . import overlays
 
 #: Column widths (mm) of the common journal layouts (Nature, Science and Cell agree to 1 mm).
 WIDTHS_MM = {"single": 89.0, "one-and-half": 120.0, "double": 183.0}
+#: A vertical colorbar's width, and the shortest one beside the panels (inches); a shorter
+#: one goes under them, across.
+BAR_WIDTH = 0.16
+MIN_BAR_LENGTH = 0.9
 #: The smallest text a figure draws (points): journals ask for 5–7 pt (Nature: 5 pt at least).
 MIN_FONT_PT = 5.0
 FORMATS = (".png", ".tif", ".tiff", ".pdf", ".svg")
@@ -47,7 +51,9 @@ class Panel:
     ``image``: Cycles' linear RGBA (H, W, 4), row 0 at the top (``RenderResult.rgba``);
     ``camera``: the camera it was rendered with; ``bounds``: the world box the axes show;
     ``space``: "RAS" or "LPS" for orientation letters; ``label``: the quantity's name and
-    ``value_units`` its units (``units`` are the world's: the scale bar's and the axes').
+    ``value_units`` its units (``units`` are the world's: the scale bar's and the axes');
+    ``value_range``: the data's (min, max), so the colorbar marks an end the data pass;
+    ``names``: class value → name for a label map's legend.
     """
 
     image: np.ndarray
@@ -59,6 +65,8 @@ class Panel:
     label: str = ""
     value_units: str = ""
     space: str | None = None
+    value_range: tuple | None = None  # the data's (min, max): the colorbar marks clipping
+    names: dict | None = None  # class value → name, for a label map's legend
     overlays: dict = field(default_factory=dict)
 
 
@@ -114,6 +122,8 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
     """
     from matplotlib.figure import Figure
 
+    from .colorbar import class_values, clipped_ends
+
     panels = list(panels)
     if not panels:
         raise FigureError("a figure needs at least one panel")
@@ -129,16 +139,32 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
     pt = 1 / 72
     margin, gap = 3 * pt, 4 * pt
     bar_col = 0.78 if colorbar == "shared" else 0.0
+    if colorbar == "shared" and class_values(panels[0].tf) is not None:  # a legend, as wide
+        bar_col = max(bar_col, 0.19 + _legend_width(panels[0], font_size - 1))  # as its names
     under = 0.55 if colorbar == "each" else 0.0  # a bar, its ticks and its label
     head = font_size * 1.5 * pt if any(p.title for p in panels) or letters else 0.0
     top = font_size * 1.8 * pt if title else 0.0
     framed = axes and any(overlays.axis_aligned(p.camera) for p in panels)
     pad_left, pad_bottom = (font_size * 4.6 * pt, font_size * 3.6 * pt) if framed else (0, 0)
-    pw = (fw - 2 * margin - bar_col - (cols - 1) * gap - cols * pad_left) / cols
     aspect = max(p.image.shape[0] / p.image.shape[1] for p in panels)
-    ph = pw * aspect
-    cell = head + ph + under + pad_bottom
-    fh = top + rows * cell + (rows - 1) * gap + 2 * margin
+
+    def grid(bar_col, band):
+        """Panel width and height, a row's height and the figure's height."""
+        pw = (fw - 2 * margin - bar_col - (cols - 1) * gap - cols * pad_left) / cols
+        cell = head + pw * aspect + under + pad_bottom
+        return pw, pw * aspect, cell, top + rows * cell + (rows - 1) * gap + 2 * margin + band
+
+    band = 0.0  # a shared colorbar under the grid (when one beside it would be too short)
+    pw, ph, cell, fh = grid(bar_col, band)
+    extends = clipped_ends(panels[0].tf, panels[0].value_range) if colorbar else []
+    # over a bar beside the grid: the opacity axis' ticks and label, and a clipping triangle
+    above = (2 * font_size + 6) * pt + (BAR_WIDTH if "max" in extends else 0.0)
+    below = BAR_WIDTH if "min" in extends else 0.0
+    grid_h = rows * cell + (rows - 1) * gap - head - under
+    if (colorbar == "shared" and class_values(panels[0].tf) is None
+            and grid_h - max(0.1 * grid_h, above) - 0.1 * grid_h - below < MIN_BAR_LENGTH):
+        bar_col, band = 0.0, 0.55
+        pw, ph, cell, fh = grid(bar_col, band)
     if pw <= 0.3:
         raise FigureError(f"{fw / _MM:.0f} mm is too narrow for {cols} panels; use a wider "
                           "figure or fewer columns")
@@ -152,9 +178,10 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
         left = margin + c * (pw + gap + pad_left) + pad_left
         bottom = fh - margin - top - r * (cell + gap) - head - ph
         ax = fig.add_axes((left / fw, bottom / fh, pw / fw, ph / fh))
-        overlays.show_render(ax, display_image(p.image, background))
+        shown = display_image(p.image, background)
+        overlays.show_render(ax, shown)
         bar = scalebar is True or (scalebar == "first" and k == 0)
-        p.overlays = _draw_overlays(ax, p, bar, axes, font_size, ink)
+        p.overlays = _draw_overlays(ax, p, bar, axes, font_size, ink, _overlay_ink(shown))
         if p.title:
             ax.set_title(p.title, fontsize=font_size, color=ink, pad=2)
         if letters:
@@ -167,25 +194,41 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
                                 (bottom - pad_bottom - 0.19) / fh,
                                 0.8 * pw / fw, 0.07 / fh))
             _colorbar(cax, p, "horizontal", font_size, ink)
-    if colorbar == "shared":
+    if colorbar == "shared" and band:
+        grid_w = fw - 2 * margin
+        cax = fig.add_axes(((margin + 0.2 * grid_w) / fw, (margin + band - 0.19) / fh,
+                            0.6 * grid_w / fw, 0.07 / fh))
+        _colorbar(cax, panels[0], "horizontal", font_size, ink)
+    elif colorbar == "shared":
         grid_top = fh - margin - top - head
         grid_h = rows * cell + (rows - 1) * gap - head - under
-        cax = fig.add_axes(((fw - margin - bar_col + 0.14) / fw,
-                            (grid_top - 0.9 * grid_h) / fh, 0.16 / fw, 0.8 * grid_h / fh))
+        above, below = max(0.1 * grid_h, above), 0.1 * grid_h + below
+        cax = fig.add_axes(((fw - margin - bar_col + 0.14) / fw, (grid_top - grid_h + below) / fh,
+                            BAR_WIDTH / fw, (grid_h - above - below) / fh))
         _colorbar(cax, panels[0], "vertical", font_size, ink)
     if title:
         fig.suptitle(title, fontsize=font_size + 1, color=ink, y=1 - margin / fh, va="top")
     return fig
 
 
+def _overlay_ink(shown) -> str:
+    """White or black, whichever stands out on a render as shown (a transparent one is
+    judged over white, the page it will be printed on)."""
+    rgb = shown[..., :3]
+    if shown.shape[-1] == 4:
+        rgb = rgb * shown[..., 3:] + (1 - shown[..., 3:])
+    return "white" if np.median(rgb @ [0.2126, 0.7152, 0.0722]) < 0.5 else "black"
+
+
 def _draw_overlays(ax, panel: Panel, scalebar: bool, axes: bool, font_size: float,
-                   ink) -> dict:
+                   ink, over: str) -> dict:
     """Scale bar, axes (plain axes in world units for axis-aligned orthographic views, the
-    projected bounding box otherwise) and orientation letters of one panel."""
+    projected bounding box otherwise) and orientation letters of one panel: ``ink`` outside
+    the render, ``over`` on it."""
     drawn = {}
     aligned = overlays.axis_aligned(panel.camera) is not None
     if scalebar:
-        drawn["scalebar"] = overlays.draw_scalebar(ax, panel.camera, panel.units,
+        drawn["scalebar"] = overlays.draw_scalebar(ax, panel.camera, panel.units, color=over,
                                                    fontsize=_smaller(font_size, 1))
     if axes and aligned:
         drawn["axes"] = overlays.draw_frame_axes(ax, panel.camera, panel.units,
@@ -194,14 +237,32 @@ def _draw_overlays(ax, panel: Panel, scalebar: bool, axes: bool, font_size: floa
         if panel.bounds is None:
             raise FigureError("axes need the data's bounds (Panel.bounds = (lo, hi))")
         drawn["axes"] = overlays.draw_axes(ax, panel.camera, panel.bounds, panel.units,
+                                           color="0.75" if over == "white" else "0.3",
                                            fontsize=_smaller(font_size, 1.5))
     if panel.space and aligned:
         drawn["orientation"] = overlays.draw_side_letters(ax, panel.camera, panel.space,
-                                                          fontsize=font_size)
+                                                          color=over, fontsize=font_size)
     elif panel.space:
         drawn["orientation"] = overlays.draw_orientation(ax, panel.camera, panel.space,
+                                                         color=over,
                                                          fontsize=_smaller(font_size, 1))
     return drawn
+
+
+def _text_width(text: str, size: float) -> float:
+    """Width in inches of one line of ``text`` at ``size`` points (matplotlib's font)."""
+    from matplotlib.textpath import TextPath
+
+    return TextPath((0, 0), text, size=size).get_extents().width / 72
+
+
+def _legend_width(panel: Panel, size: float) -> float:
+    """Inches a label map's legend takes: a swatch, a gap and its longest name."""
+    from .colorbar import class_values
+
+    names = panel.names or {}
+    texts = [names.get(v, f"{v:g}") for v in class_values(panel.tf)] + [panel.label or ""]
+    return 1.5 * size / 72 + max((_text_width(t, size) for t in texts if t), default=0.0)
 
 
 def _smaller(font_size: float, by: float) -> float:
@@ -223,12 +284,18 @@ def _colorbar(cax, panel: Panel, orientation: str, font_size: float, ink) -> Non
     with rc_context({"font.size": _smaller(font_size, 1), "text.color": ink, "axes.labelcolor": ink,
                      "xtick.color": ink, "ytick.color": ink, "axes.edgecolor": ink}):
         draw_colorbar(cax, tf, label=label, units=units, orientation=orientation,
-                      opacity=opacity)
+                      opacity=opacity, names=panel.names,
+                      data_range=panel.value_range if opacity else None)
     data, across = ("y", "x") if orientation == "vertical" else ("x", "y")
     # sizes fixed now: relative ones ("small") would resolve against rcParams when saved
     cax.tick_params(axis=data, labelsize=_smaller(font_size, 1))
     cax.tick_params(axis=across, labelsize=_smaller(font_size, 1.5))
-    getattr(cax, f"{data}axis").label.set_fontsize(_smaller(font_size, 0.5))
+    label = getattr(cax, f"{data}axis").label
+    label.set_fontsize(_smaller(font_size, 0.5))
+    length = (cax.get_position().height * cax.figure.get_figheight() if data == "y"
+              else cax.get_position().width * cax.figure.get_figwidth())
+    if " (" in label.get_text() and _text_width(label.get_text(), label.get_fontsize()) > length:
+        label.set_text(label.get_text().replace(" (", "\n(", 1))  # units on a line of their own
     getattr(cax, f"{across}axis").label.set_fontsize(_smaller(font_size, 1))
 
 

@@ -257,7 +257,8 @@ def axis_aligned(camera):
 def draw_frame_axes(ax, camera, units: str = "", labels=("x", "y", "z"), nticks: int = 5,
                     color=None, fontsize=6) -> dict:
     """Plain axes around an axis-aligned orthographic render: round ticks in world units at
-    the pixels the camera projects them to, and axis labels with units (a reversed axis,
+    the pixels the camera projects them to (at most ``nticks``, fewer where their labels
+    would not fit side by side in the panel), and axis labels with units (a reversed axis,
     values falling to the right or downwards, is labelled with an arrow). Returns
     {"x": (axis, values, pixels), "y": (axis, values, pixels)}."""
     from matplotlib.ticker import MaxNLocator
@@ -276,8 +277,14 @@ def draw_frame_axes(ax, camera, units: str = "", labels=("x", "y", "z"), nticks:
         step = 1.0 if key == "x" else -1.0  # screen y grows downwards
         ends = [centre[axis] + sign * step * (p - c_px) / ppu for p in (-0.5, size - 0.5)]
         lo, hi = min(ends), max(ends)
-        values = [v for v in MaxNLocator(nticks, steps=[1, 2, 5, 10]).tick_values(lo, hi)
-                  if lo <= v <= hi]
+        room = _axis_points(ax, key)
+        for n in range(nticks, 1, -1):
+            values = [v for v in MaxNLocator(n, steps=[1, 2, 5, 10]).tick_values(lo, hi)
+                      if lo <= v <= hi]
+            widest = max(len(number_text(v)) for v in values) if values else 0
+            need = fontsize * (0.62 * widest + 0.9) if key == "x" else fontsize * 1.6
+            if len(values) * need <= room:
+                break
         pixels = [c_px + sign * step * (v - centre[axis]) * ppu for v in values]
         name = f"{labels[axis]} ({units})" if units else labels[axis]
         if sign < 0:  # values fall to the right (x) or upwards (y)
@@ -293,6 +300,13 @@ def draw_frame_axes(ax, camera, units: str = "", labels=("x", "y", "z"), nticks:
     for spine in ax.spines.values():
         spine.set_linewidth(0.5)
     return out
+
+
+def _axis_points(ax, key: str) -> float:
+    """The length in points of the panel's x or y side."""
+    box = ax.get_position()
+    fw, fh = ax.figure.get_size_inches()
+    return 72 * (box.width * fw if key == "x" else box.height * fh)
 
 
 def draw_side_letters(ax, camera, space: str = "RAS", color="white", fontsize=7) -> dict:

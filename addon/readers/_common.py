@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ReaderError, VolplotError
-from ..volume import Volume
+from ..units import unit_name  # noqa: F401 (the readers import it from here)
+from ..volume import DEFAULT_NAME, Volume
 
 #: pip name and pinned version of each reader library (all imported lazily).
 LIBRARIES = {
@@ -24,12 +25,6 @@ LIBRARIES = {
 #: Options every reader accepts; they override what the file says.
 GENERAL_OPTIONS = ("spacing", "origin", "units", "name", "nan", "labels", "background")
 
-_UNITS = {
-    "µm": ("um", "µm", "\u03bcm", "micron", "microns", "micrometer", "micrometre", "\\u00b5m"),
-    "nm": ("nm", "nanometer", "nanometre"), "mm": ("mm", "millimeter", "millimetre"),
-    "cm": ("cm", "centimeter", "centimetre"), "m": ("m", "meter", "metre"),
-    "Å": ("å", "a", "angstrom", "ångström"), "pm": ("pm", "picometer", "picometre"),
-}
 
 
 def has_dicom_preamble(path) -> bool:
@@ -76,16 +71,6 @@ def natural_key(path) -> list:
 def natural_sorted(paths) -> list[Path]:
     """Paths in natural (human) order."""
     return sorted((Path(p) for p in paths), key=natural_key)
-
-
-def unit_name(text) -> str:
-    """A length unit in one spelling (µm, nm, mm, cm, m, Å); unknown text is kept as given."""
-    raw = str(text or "").strip()
-    low = raw.lower()
-    for name, spellings in _UNITS.items():
-        if low in spellings or raw == name:
-            return name
-    return "" if low in ("unknown", "pixel", "none") else raw
 
 
 def need_3d(shape, path, extra: str = "") -> None:
@@ -291,7 +276,7 @@ def build(data, path, reader: str, *, spacing=None, origin=None, units: str = ""
         vol = Volume.from_array(
             data, spacing=spacing,
             origin=geometry["origin"] if geometry["origin"] is not None else (0.0, 0.0, 0.0),
-            name=opts.get("name") or name or "density", units=geometry["units"] or "",
+            name=opts.get("name") or name or DEFAULT_NAME, units=geometry["units"] or "",
             nan=opts.get("nan"), labels=bool(opts.get("labels", False)), provenance=prov,
             background=opts["background"] if opts.get("background") is not None else background)
         for field_name, values in (fields or {}).items():

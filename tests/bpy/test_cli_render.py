@@ -284,3 +284,57 @@ def test_an_array_figure_gives_lengths_in_voxels(empty_scene, tmp_path):
     texts = ["".join(t.itertext()) for t in root.iter() if t.tag.endswith("text")]
     assert any(t.endswith(" voxels") and t[0].isdigit() for t in texts), texts  # the bar
     assert any("(voxels)" in t for t in texts), texts  # the axes' names
+
+
+def test_the_cli_says_how_to_read_a_bare_array_and_names_classes(tmp_path):
+    """A .npy holds no spacing, units or NaN policy: --spacing, --units, --name and --nan
+    give them (recorded, so --from remakes the same pixels); --names names a legend."""
+    field = np.random.default_rng(0).random((16, 16, 16)).astype(np.float32)
+    field[3, 3, 3] = np.nan
+    np.save(tmp_path / "field.npy", field)
+    refused = run("render", str(tmp_path / "field.npy"), "-o", str(tmp_path / "no.png"))
+    assert refused.returncode != 0 and "--nan background" in refused.stderr
+    out = tmp_path / "field.svg"
+    proc = run("render", str(tmp_path / "field.npy"), "-o", str(out), "--colorbar",
+               "--scalebar", "--axes", "--view", "+z", "--projection", "ORTHO", "--size",
+               "48x48", "--samples", "1", "--spacing", "0.5", "0.5", "2", "--units", "um",
+               "--name", "signal", "--nan", "background")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    recipe = read_sidecar(out)
+    assert recipe.input["options"]["spacing"] == [0.5, 0.5, 2.0]
+    assert recipe.input["options"]["nan"] == "background"
+    texts = ["".join(t.itertext()) for t in ET.parse(out).getroot().iter()
+             if t.tag.endswith("text")]
+    assert "signal" in texts and any("(µm)" in t for t in texts), texts
+    again = run("render", "--from", str(out), "-o", str(tmp_path / "again.png"))
+    assert again.returncode == 0, again.stderr[-2000:]
+
+    labels = np.zeros((16, 16, 16), np.int32)
+    labels[2:8, 2:14, 2:14], labels[8:14, 4:12, 4:12] = 1, 2
+    np.save(tmp_path / "labels.npy", labels)
+    legend = tmp_path / "labels.svg"
+    proc = run("render", str(tmp_path / "labels.npy"), "--labels", "-o", str(legend),
+               "--colorbar", "--names", "1=cortex,2=white matter", "--size", "32x32",
+               "--samples", "1")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    texts = ["".join(t.itertext()) for t in ET.parse(legend).getroot().iter()
+             if t.tag.endswith("text")]
+    assert {"cortex", "white matter", "class"} <= set(texts), texts
+    bad = run("render", str(tmp_path / "labels.npy"), "--labels", "-o", str(legend),
+              "--names", "1:cortex")
+    assert bad.returncode == 2 and "VALUE=NAME" in bad.stderr
+
+
+def test_plot_figure_takes_the_figure_colour_by_name(empty_scene, tmp_path):
+    import volplot
+
+    p = volplot.plot("exp(-4*(x*x + y*y + z*z))", shape=(12, 12, 12), resolution=(24, 24))
+    out = p.figure(tmp_path / "f.png", samples=1, figure_background="black", colorbar=True,
+                   background="transparent").output
+    assert read_sidecar(out).figure["background"] == [0.0, 0.0, 0.0]
+    corner = np.asarray(Image.open(out).convert("RGB"))[0, 0]
+    assert corner.tolist() == [0, 0, 0]
+    from volplot.errors import SceneError
+
+    with pytest.raises(SceneError, match="unknown figure options \\['colour'\\]"):
+        p.figure(tmp_path / "g.png", colour="red")

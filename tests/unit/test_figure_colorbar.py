@@ -224,6 +224,29 @@ def test_without_opacity_no_line_and_no_opacity_ticks():
     assert len(ax.get_xticks()) == 0 and ax.get_xlabel() == ""
 
 
+@pytest.mark.parametrize("orientation", ["vertical", "horizontal"])
+@pytest.mark.parametrize("data_range, ends", [((0.0, 1.0), []), ((0.2, 0.9), []),
+                                              ((-0.5, 1.0), ["min"]), ((0.0, 3.0), ["max"]),
+                                              ((-1.0, 2.0), ["min", "max"])])
+def test_ends_the_data_pass_get_a_triangle_in_their_colour(orientation, data_range, ends):
+    """A range clipped below the data's maximum (the default look's 99th percentile) reads
+    as clipped: a triangle past each end the data pass, in the TF's colour there."""
+    from matplotlib.patches import Polygon
+
+    fig, ax = _bar(orientation)
+    tf = _tf("linear")
+    drawn = draw_colorbar(ax, tf, data_range=data_range, orientation=orientation)
+    assert drawn["extends"] == ends
+    triangles = [p for p in ax.patches if isinstance(p, Polygon)]
+    assert len(triangles) == len(ends)
+    for end, tri in zip(ends, triangles):
+        along = tri.get_xy()[:, 1 if orientation == "vertical" else 0]
+        assert (along.max() > 1) if end == "max" else (along.min() < 0)  # outside the bar
+        value = tf.vmax if end == "max" else tf.vmin
+        np.testing.assert_allclose(np.asarray(tri.get_facecolor()[:3]) * 255,
+                                   _srgb255(tf, [value])[0], atol=1)
+
+
 # -- vector output -------------------------------------------------------------------------
 
 def _pdf_texts(data):

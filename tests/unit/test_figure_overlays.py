@@ -363,3 +363,73 @@ def test_no_figure_text_is_below_the_journal_minimum(colorbar):
     assert "opacity" in sizes and "1" in sizes
     small = {text: size for text, size in sizes.items() if size < layout.MIN_FONT_PT}
     assert not small, small
+
+
+@pytest.mark.parametrize("alpha, figure_bg, expected", [
+    (1.0, (1.0, 1.0, 1.0), "white"),   # a render on black: white overlays
+    (0.0, (1.0, 1.0, 1.0), "black"),   # a transparent render on a white figure
+    (0.0, None, "black"),              # ... on a transparent figure (a white page)
+])
+def test_overlays_stand_out_on_the_render_as_shown(alpha, figure_bg, expected):
+    from matplotlib.colors import to_rgb
+
+    img = np.zeros((100, 200, 4), np.float32)
+    img[..., 3] = alpha
+    panel = Panel(img, ORTHO, bounds=((-1, -1, -1), (1, 1, 1)), units="mm", space="RAS")
+    compose([panel], colorbar=None, scalebar=True, background=figure_bg)
+    bar = panel.overlays["scalebar"]
+    assert to_rgb(bar["line"].get_color()) == to_rgb(expected)
+    assert to_rgb(bar["text"].get_color()) == to_rgb(expected)
+
+
+def _texts_outside(fig):
+    """Visible texts that reach past the figure's edges."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.text import Text
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer, frame = canvas.get_renderer(), fig.bbox
+    out = []
+    for t in fig.findobj(Text):
+        if t.get_visible() and t.get_text().strip():
+            box = t.get_window_extent(renderer)
+            if box.x0 < frame.x0 - 1 or box.x1 > frame.x1 + 1 or box.y0 < frame.y0 - 1 \
+                    or box.y1 > frame.y1 + 1:
+                out.append(t.get_text())
+    return out, renderer
+
+
+def test_a_narrow_figure_keeps_its_text_inside_and_its_ticks_apart():
+    """Three views in a single column: the shared colorbar goes under the panels (beside
+    them it would be too short for its label), nothing reaches past the figure's edges,
+    and the axes' tick labels do not run into each other."""
+    from volplot.transfer import TransferFunction
+
+    tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1)
+    cam = Camera(position=(1200, 1200, 10), target=(1200, 1200, 0), up=(0, 1, 0),
+                 projection="ORTHO", ortho_scale=2400.0, resolution=(100, 100))
+    panels = [Panel(np.zeros((100, 100, 4), np.float32), cam, tf,
+                    bounds=((0, 0, 0), (2400, 2400, 2400)), units="µm", title=f"view {k}",
+                    label="signal (counts per second)", value_range=(0.0, 2.0))
+              for k in range(3)]
+    fig = compose(panels, width="single", colorbar="shared", scalebar=True, axes=True)
+    outside, renderer = _texts_outside(fig)
+    assert not outside, outside
+    bar = fig.axes[-1]
+    assert bar.get_position().width > bar.get_position().height  # across, under the panels
+    for ax in fig.axes[:3]:
+        boxes = sorted((t.get_window_extent(renderer) for t in ax.get_xticklabels()
+                        if t.get_text()), key=lambda b: b.x0)
+        assert all(a.x1 < b.x0 for a, b in zip(boxes, boxes[1:])), [b.x0 for b in boxes]
+
+
+def test_a_legend_is_as_wide_as_its_longest_name():
+    from volplot.transfer import TransferFunction
+
+    tf = TransferFunction.labels([1, 2])
+    panel = Panel(np.zeros((100, 100, 4), np.float32), ORTHO, tf,
+                  names={1.0: "cortex", 2.0: "white matter of the left hemisphere"})
+    fig = compose([panel], width="single", colorbar="shared")
+    outside, _ = _texts_outside(fig)
+    assert not outside, outside

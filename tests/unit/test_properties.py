@@ -52,6 +52,7 @@ from volplot.culling import cull, hidden_interval
 from volplot.errors import ExpressionError, VolumeError
 from volplot.gridfunc import grid_axes
 from volplot.transfer import TransferFunction
+from volplot.units import unit_name
 
 pytestmark = pytest.mark.unit
 
@@ -663,7 +664,7 @@ def test_vdb_round_trip(array_labels, spacing, origin, name, units, shell, backg
     assert back.is_labels == labels
     assert back.spacing == vol.spacing == tuple(float(s) for s in spacing)
     assert back.origin == vol.origin == tuple(float(o) for o in origin)
-    assert (back.name, back.units) == (name, units)
+    assert (back.name, back.units) == (name, unit_name(units))  # "um" is µm, "pixel" none
     assert back.value_range == vol.value_range == (float(want.min()), float(want.max()))
     # backgrounds are drawn as float32 values (integers for labels): vdb._grid_to_volume
     # reads the grid's own float32 or int32 background, so 0.1 comes back as 0.10000000149

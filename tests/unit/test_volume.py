@@ -197,3 +197,10 @@ def test_a_misspelt_path_is_said_to_be_no_file_rather_than_a_bad_expression(tmp_
 def test_figures_give_lengths_in_units_or_in_voxels(spacing, units, expected):
     v = Volume.from_array(np.zeros((3, 3, 3)), spacing=spacing, units=units)
     assert v.length_units == expected
+
+
+def test_units_are_spelt_one_way_and_unnamed_values_are_not_called_density():
+    v = Volume.from_array(np.zeros((3, 3, 3)), units="um")
+    assert v.units == "µm" and v.quantity == "value"
+    assert Volume.from_array(np.zeros((3, 3, 3), np.int32), labels=True).quantity == "class"
+    assert Volume.from_array(np.zeros((3, 3, 3)), name="T1").quantity == "T1"
