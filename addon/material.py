@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from .caster.geometry import CLIP_RAMP_VOXELS
 from .errors import SceneError
 from .transfer import ALPHA_MAX
 
@@ -106,8 +107,8 @@ def _colour_chain(colour_t, ramps: int) -> tuple[list, list, tuple]:
 
 
 def material_spec(tf, grid: str, unit_distance: float, clip_planes=(), clip_box=None,
-                  domain_box=None, mode: str = "emission", colour_ramps: int = 1
-                  ) -> tuple[list, list]:
+                  domain_box=None, mode: str = "emission", colour_ramps: int = 1,
+                  voxel: float = 1.0) -> tuple[list, list]:
     """The material as ``(nodes, links)``. Each node: name, type, label, loc, frame,
     inputs {socket: value}, props {attr: value}; each link: (node, output, node, input).
     ``colour_ramps`` > 1 chains that many colour ramps (RampSpec.color_breaks)."""
@@ -207,7 +208,7 @@ def material_spec(tf, grid: str, unit_distance: float, clip_planes=(), clip_box=
         alpha = ("gradient.alpha", 0)
     links.append((*alpha, "alpha_max", 0))
     sigma_out = ("sigma", 0)
-    clips = _clip_nodes(clip_planes, clip_box, domain_box)
+    clips = _clip_nodes(clip_planes, clip_box, domain_box, voxel)
     if clips:
         mask_nodes, mask_links, mask_out = clips
         nodes += mask_nodes
@@ -243,9 +244,13 @@ def _medium_nodes(mode: str) -> list:
     ]
 
 
-def _clip_nodes(clip_planes, clip_box, domain_box=None):
-    """Inside test on the sample's world position: product of (n·(p − p0) ≥ 0) and the box
-    tests (world, not object, coordinates: Blender 4.x needs the object shifted)."""
+def _clip_nodes(clip_planes, clip_box, domain_box=None, voxel: float = 1.0):
+    """Inside weight of the sample's world position (world, not object, coordinates:
+    Blender 4.x needs the object shifted): the product over the clip planes and box faces
+    of clamp((n·p − n·p0) / w + ½, 0, 1), a ramp w = CLIP_RAMP_VOXELS × ``voxel`` wide
+    across each surface (volplot.caster.geometry: the reference's own); the data's domain
+    box is a hard test (n·p ≥ n·p0)."""
+    width = CLIP_RAMP_VOXELS * float(voxel)
     tests = []
     for i, (point, normal) in enumerate(clip_planes or ()):
         n = np.asarray(normal, float)
@@ -269,22 +274,33 @@ def _clip_nodes(clip_planes, clip_box, domain_box=None):
     prev = None
     for k, (name, normal, offset) in enumerate(tests):
         y = -500 - 160 * k
+        hard = name.startswith("domain")
         nodes += [
             dict(name=f"{name}.dot", type="ShaderNodeVectorMath", label=f"n·p, n={normal}",
                  loc=(-1000, y), frame="clip", props={"operation": "DOT_PRODUCT"},
                  inputs={1: normal}),
-            dict(name=f"{name}.test", type="ShaderNodeMath", label=f"n·p ≥ {offset:g}",
-                 loc=(-800, y), frame="clip", props={"operation": "GREATER_THAN"},
+            dict(name=f"{name}.test", type="ShaderNodeMath",
+                 label=f"n·p ≥ {offset:g}" if hard else f"n·p − {offset:g}", loc=(-800, y),
+                 frame="clip", props={"operation": "GREATER_THAN" if hard else "SUBTRACT"},
                  inputs={1: offset}),
         ]
         links += [("coords", "Position", f"{name}.dot", 0),
                   (f"{name}.dot", "Value", f"{name}.test", 0)]
+        out = (f"{name}.test", 0)
+        if not hard:
+            nodes.append(dict(name=f"{name}.ramp", type="ShaderNodeMath",
+                              label=f"inside: ramp {width:g} wide", loc=(-700, y - 60),
+                              frame="clip", props={"operation": "MULTIPLY_ADD",
+                                                   "use_clamp": True},
+                              inputs={1: 1.0 / width, 2: 0.5}))
+            links.append((*out, f"{name}.ramp", 0))
+            out = (f"{name}.ramp", 0)
         if prev is None:
-            prev = (f"{name}.test", 0)
+            prev = out
         else:
             nodes.append(dict(name=f"{name}.and", type="ShaderNodeMath", label="and",
                               loc=(-600, y), frame="clip", props={"operation": "MULTIPLY"}))
-            links += [(*prev, f"{name}.and", 0), (f"{name}.test", 0, f"{name}.and", 1)]
+            links += [(*prev, f"{name}.and", 0), (*out, f"{name}.and", 1)]
             prev = (f"{name}.and", 0)
     return nodes, links, prev
 
@@ -315,8 +331,8 @@ def class_grids(classes) -> list[tuple[str, tuple[int, ...]]]:
              tuple(ks[i:i + CLASSES_PER_GRID])) for i in range(0, len(ks), CLASSES_PER_GRID)]
 
 
-def labels_spec(classes, unit_distance: float, clip_planes=(), clip_box=None
-                ) -> tuple[list, list]:
+def labels_spec(classes, unit_distance: float, clip_planes=(), clip_box=None,
+                voxel: float = 1.0) -> tuple[list, list]:
     """A label map as data: each visible class ``(value, rgb_linear, alpha)`` reads its own
     indicator (a component of a vector grid, class_grids), so the trilinear fall-off between
     two classes never passes through the colours of the classes numbered in between. Per
@@ -335,7 +351,7 @@ def labels_spec(classes, unit_distance: float, clip_planes=(), clip_box=None
         dict(name="output", type="ShaderNodeOutputMaterial", label="Output", loc=(1300, 0)),
     ]
     links = []
-    clips = _clip_nodes(clip_planes, clip_box)
+    clips = _clip_nodes(clip_planes, clip_box, voxel=voxel)
     if clips:
         mask_nodes, mask_links, mask = clips
         nodes += mask_nodes

@@ -272,13 +272,15 @@ def build_material(tf, grid: str, unit_distance: float, material=None, clip_plan
     compat.material_volume_settings(mat)
     if classes is not None:
         visible = [c for c in classes if c[2] > 0]
-        build_tree(mat.node_tree, *labels_spec(visible, unit_distance, clip_planes, clip_box))
+        build_tree(mat.node_tree, *labels_spec(visible, unit_distance, clip_planes, clip_box,
+                                               voxel or 1.0))
         mat[PROP_KEY] = json.dumps({"version": __version__, "grid": grid,
                                     "hidden_classes": [c[0] for c in classes if c[2] <= 0]})
         return mat
     spec = tf.to_ramps(MAX_STOPS, voxel_depth=(voxel or unit_distance) / unit_distance)
     nodes, links = material_spec(tf, grid, unit_distance, clip_planes, clip_box, domain_box,
-                                 mode, colour_ramps=len(spec.color_breaks) + 1)
+                                 mode, colour_ramps=len(spec.color_breaks) + 1,
+                                 voxel=voxel or 1.0)
     build_tree(mat.node_tree, nodes, links)
     t = mat.node_tree.nodes
     u0, u1 = spec.window

@@ -45,8 +45,17 @@ def slab(oq, dq, top):
     return lo.max(0), hi.min(0)
 
 
+#: Width of a clip surface, in voxels (the smallest spacing): the inside weight rises
+#: linearly from 0 to 1 across it, centred on the surface. A hard cut through a dense
+#: medium makes a ray-marched integral converge only as the step (a check of the MRI
+#: clipped in half stayed at RMSE 2.6e-3 at ⅛-voxel steps); a ramp as wide as the data's
+#: own trilinear cells is continuous, so Cycles and the reference converge together.
+CLIP_RAMP_VOXELS = 1.0
+
+
 def clip_halfspaces(planes, box, origin, spacing):
-    """Half-spaces ``a·q + b ≥ 0`` in padded index coordinates q."""
+    """Half-spaces ``a·q + b ≥ 0`` in padded index coordinates q, with a·q + b the signed
+    world distance to the surface (unit normals)."""
     out = []
 
     def add(point, normal):
@@ -56,6 +65,7 @@ def clip_halfspaces(planes, box, origin, spacing):
             raise VolplotError(f"clip plane ({point!r}, {normal!r}) must be a point and a "
                                "non-zero normal, each three numbers")
         # world x = origin + (q − 1)·spacing
+        normal = normal / np.linalg.norm(normal)
         a = normal * spacing
         b = float(np.dot(origin - spacing - point, normal))
         out.append((a.astype(np.float32), np.float32(b)))

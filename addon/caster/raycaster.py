@@ -14,7 +14,7 @@ from ..errors import VolplotError
 from ..transfer import ALPHA_MAX
 from ..workers import Workers
 from . import preintegration
-from .geometry import clip_halfspaces, pixel_batches, slab
+from .geometry import CLIP_RAMP_VOXELS, clip_halfspaces, pixel_batches, slab
 from .sampling import corner_grid, lerp_rows, rows, sample_range, trilinear
 from .skipping import SHIFT, SkipGrid
 from .tables import field, label_fields, tables
@@ -209,10 +209,16 @@ class Raycaster:
         return trilinear(grid, self.strides, i, frac), i, frac
 
     def _inside(self, q):
+        """The clips' inside weight at q: 0 outside, 1 inside, linear across each surface's
+        ramp (CLIP_RAMP_VOXELS wide)."""
         inside = None
+        scale = np.float32(1.0 / (CLIP_RAMP_VOXELS * float(self.spacing.min())))
         for a, b in self.clips:
-            t = a[0] * q[0] + a[1] * q[1] + a[2] * q[2] + b >= 0
-            inside = t if inside is None else inside & t
+            t = a[0] * q[0] + a[1] * q[1] + a[2] * q[2] + b
+            t *= scale
+            t += np.float32(0.5)
+            np.clip(t, 0.0, 1.0, out=t)
+            inside = t if inside is None else inside * t
         return inside
 
     def _lut(self, s, lo, hi):
@@ -331,7 +337,7 @@ class Raycaster:
                         k[e] += self.blocks.exit_steps(q.take(e, axis=1), b.take(go, axis=1), r[go],
                                                  inv.take(e, axis=1)) - 1
             else:
-                ok = live if not self.clips else live & self._inside(q)
+                ok = live if not self.clips else live & (self._inside(q) >= 0.5)
                 if mode == "mip":
                     np.maximum(acc, np.where(ok, s, -np.inf), out=acc)
                 else:

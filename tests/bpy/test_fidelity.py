@@ -197,3 +197,20 @@ def test_publication_filter_matches_the_filtered_reference(empty_scene):
     centres = compare(cycles, p.reference(step=step), ignore_alpha=True)
     assert filtered.rmse <= 4e-4 and centres.rmse > 4 * filtered.rmse, (filtered.rmse,
                                                                       centres.rmse)
+
+
+def test_a_clip_box_through_a_dense_medium_checks_within_the_bound(empty_scene):
+    """The MRI cut in half in the UI (docs/ui.md): a hard cut through an opaque medium
+    converged only as the step (RMSE 2.6e-3 at ⅛-voxel steps on the 2 mm brain); clip
+    surfaces are ramps a voxel wide (caster.geometry.CLIP_RAMP_VOXELS), so the check
+    converges as on smooth scenes: 3e-5 here, 8.4e-4 with a hard cut."""
+    z, y, x = np.mgrid[-1:1:40j, -1:1:40j, -1:1:40j]
+    ball = np.clip(1.2 - np.sqrt(x**2 + 1.3 * y**2 + 0.8 * z**2), 0, 1).astype(np.float32)
+    ball += 0.15 * np.sin(9 * x) * np.cos(7 * y) * (ball > 0)
+    vol = volplot.Volume.from_array(ball, spacing=(2.0,) * 3, units="mm")
+    lo, hi = vol.bounds
+    box = (tuple(lo), (lo[0] + 0.5 * (hi[0] - lo[0]), hi[1], hi[2]))
+    p = volplot.plot(vol, cmap="magma", opacity="linear", opacity_from=0.2, unit_distance=1.0,
+                     resolution=(96, 64), clip_box=box)
+    c = p.check()
+    assert c.rmse <= 2e-4, str(c)

@@ -112,12 +112,21 @@ def test_emission_must_be_multiplied_by_sigma(empty_scene):
 
 
 def test_clip_plane_removes_exactly_one_half(empty_scene):
-    cube_scene()
+    """Beyond the clip surface's ramp (a voxel wide, CLIP_RAMP_VOXELS) the kept half is
+    untouched and the other half gone; inside the ramp the medium fades across."""
+    from volplot.caster.geometry import CLIP_RAMP_VOXELS
+
+    _, h = cube_scene()
     full = render("check", background=BACKGROUND).rgba
     cube_scene(clip_planes=[((0, 0, 0), (1, 0, 0))])
     clipped = render("check", background=BACKGROUND).rgba
     px = (np.arange(64) + 0.5) / 64 * 1.2 - 0.6
-    keep, gone = px > 0, px < 0
+    half = 0.5 * CLIP_RAMP_VOXELS * h
+    keep, gone = px > half, px < -half
+    ramp = ~keep & ~gone & (np.abs(px) < 0.25)  # the fade, inside the cube
+    assert ramp.any()
+    fade = clipped[32, ramp, 0]
+    assert np.all((fade >= BACKGROUND[0] - 1e-6) & (fade <= full[32, ramp, 0] + 1e-6))
     np.testing.assert_array_equal(clipped[:, keep], full[:, keep])
     np.testing.assert_array_equal(clipped[:, gone, :3],
                                   np.broadcast_to(np.float32(BACKGROUND), (64, gone.sum(), 3)))
