@@ -18,6 +18,8 @@ from .tasks import BackgroundTask
 CHECK_SIDE = 256
 #: Custom property of the volume holding its last check's numbers (JSON).
 CHECK_KEY = "volplot_check"
+#: The RMSE a check passes within (the CLI's --tolerance default, docs/rendering.md).
+CHECK_TOLERANCE = 1e-3
 
 
 class VOLPLOT_OT_check_render(bpy.types.Operator, BackgroundTask):
@@ -63,10 +65,14 @@ class VOLPLOT_OT_check_render(bpy.types.Operator, BackgroundTask):
         obj[CHECK_KEY] = json.dumps(numbers)
         image = _image(f"volplot check: {obj.name}", side_by_side(cycles, reference))
         _show_later(context, image.name)
-        level = "INFO" if c.rmse <= 1e-3 else "WARNING"
-        self.report({level}, f"Cycles vs reference caster: RMSE {c.rmse:.2e}, PSNR "
-                             f"{c.psnr:.1f} dB, max error {c.max_abs:.2e} (image "
-                             f"{image.name!r}: Cycles | reference | {GAIN:g}× difference)")
+        passed = c.rmse <= CHECK_TOLERANCE
+        verdict = ("Check passed: Cycles matches the reference caster" if passed else
+                   f"Check failed: Cycles is further from the reference caster than "
+                   f"{CHECK_TOLERANCE:g} RMSE")
+        self.report({"INFO" if passed else "WARNING"},
+                    f"{verdict} (RMSE {c.rmse:.2e}, PSNR {c.psnr:.1f} dB, max error "
+                    f"{c.max_abs:.2e}; image {image.name!r}: Cycles | reference | "
+                    f"{GAIN:g}× difference)")
         return {"FINISHED"}
 
 

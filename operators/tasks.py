@@ -44,7 +44,7 @@ class BackgroundTask:
         wm = context.window_manager
         self._timer = wm.event_timer_add(0.25, window=context.window)
         wm.modal_handler_add(self)
-        wm.progress_begin(0, 100)
+        context.workspace.status_text_set(f"volplot: {self.label}…  (Esc to cancel)")
         return {"RUNNING_MODAL"}
 
     def modal(self, context, event):
@@ -56,7 +56,6 @@ class BackgroundTask:
             return {"PASS_THROUGH"}
         if self._thread.is_alive():
             elapsed = time.monotonic() - self._t0
-            context.window_manager.progress_update(int(elapsed * 4) % 100)
             context.workspace.status_text_set(
                 f"volplot: {self.label}… {elapsed:.0f} s  (Esc to cancel)")
             return {"PASS_THROUGH"}
@@ -66,9 +65,7 @@ class BackgroundTask:
         return guarded(self, self._finish, context, self._job.result)
 
     def _end(self, context):
-        wm = context.window_manager
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
+        context.window_manager.event_timer_remove(self._timer)
         context.workspace.status_text_set(None)
 
 

@@ -183,7 +183,7 @@ class VOLPLOT_OT_frame_camera(_OnPlot, bpy.types.Operator):
     """Point the plot's camera at the active volume from the chosen view"""
 
     bl_idname = "volplot.frame_camera"
-    bl_label = "Frame Volume"
+    bl_label = "Frame Camera"
     view: EnumProperty(name="View", items=VIEW_ITEMS, default="figure")
 
     def execute(self, context):

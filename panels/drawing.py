@@ -77,14 +77,14 @@ def transfer_function(layout, obj, context):
             col.prop(s, "linthresh")
         col.prop(s, "opacity")
         col.prop(s, "strength")
-        col.prop(s, "below", text="Clear below")
+        col.prop(s, "below", text="Transparent below")
         if s.below == "value":
             col.prop(s, "below_value")
         elif s.below == "percentile":
             col.prop(s, "below_percentile")
     row = col.row(align=True)
     row.prop(s, "unit_distance", text=f"Unit dist. ({_units(obj)})")
-    row.operator("volplot.auto_unit_distance", text="", icon="AUTO")
+    row.operator("volplot.auto_unit_distance", text="", icon="FILE_REFRESH")
     header, body = layout.panel(f"volplot_ct_{int(_looks_like_ct(obj))}",
                                 default_closed=not _looks_like_ct(obj))
     header.label(text="CT presets (Hounsfield units)")
@@ -159,6 +159,6 @@ def new_plot(layout, context):
     col.prop(s, "resolution")
     col.prop(s, "cmap", icon_value=swatch_icon(s.cmap))
     col.prop(s, "opacity")
-    col.prop(s, "opacity_from", text="Clear below")
+    col.prop(s, "opacity_from", text="Transparent below")
     col.prop(s, "view")
     body.operator("volplot.add_expression", icon="VOLUME_DATA")
