@@ -445,6 +445,10 @@ def _warn_if_crowded(obj, box) -> None:
                       "(checks render the plot alone)", stacklevel=3)
 
 
+#: TransferFunction.from_colormap options people pass to plot().
+_TF_OPTIONS = ("scale", "linthresh", "outside")
+
+
 def _unknown_argument(exc: TypeError, options: dict) -> VolumeError | None:
     """A TypeError for an argument neither plot nor the volume's reader takes, as a
     VolumeError naming it (and the plot argument it may be a misspelling of); else None."""
@@ -460,6 +464,11 @@ def _unknown_argument(exc: TypeError, options: dict) -> VolumeError | None:
                                                                        "volume_options")]
     close = difflib.get_close_matches(name, own, n=1, cutoff=0.6)
     hint = f"; did you mean {close[0]}=?" if close else ""
+    if name in ("vmin", "vmax"):
+        hint = "; plot takes the colour range as clim=(vmin, vmax)"
+    elif name in _TF_OPTIONS:  # a transfer function's, not plot's
+        hint = (f"; {name}= belongs to the transfer function: cmap=TransferFunction."
+                f"from_colormap('viridis', ..., {name}=...)")
     return VolumeError(f"plot() has no argument {name!r}{hint} (plot's own: "
                        f"{', '.join(own)}; others go to the reader or Volume.from_array, "
                        f"which does not take it either)")

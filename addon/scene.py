@@ -652,9 +652,10 @@ def _domain_box(volume: Volume, tf):
         return support
     if alpha <= 0:
         return None
+    skin = "a translucent skin" if alpha < 0.5 else "an opaque skin (it hides the inside)"
     warnings.warn(
         f"the transfer function gives the grid background ({volume.background:g}) opacity "
-        f"{alpha:.3g}, so the volume's faces show as a translucent skin a voxel thick; to "
+        f"{alpha:.3g}, so the volume's faces show as {skin} a voxel thick; to "
         "hide it, make the transfer function clear there (clim= or opacity_from= above it; "
         "--clim, --opacity-from) or give the volume a background it hides (background= of "
         "plot, Volume.from_array or Volume.from_expression; -1000 for CT in HU)",

@@ -80,12 +80,12 @@ class VOLPLOT_OT_import_volume(bpy.types.Operator, ImportHelper, BackgroundTask)
         col.prop(self, "nan")
         col.prop(self, "downsample")
         col.prop(self, "exact_colours")
-        missing = readers.readable()[1]
-        if missing:
+        missing = readers.missing_libraries()
+        if missing:  # one line per missing library, naming its formats
             box = col.box()
             box.label(text="Not readable in this Blender:", icon="INFO")
-            for suffix, why in sorted(missing.items()):
-                box.label(text=f"{suffix}: {why}")
+            for library, suffixes in sorted(missing.items()):
+                box.label(text=f"{', '.join(suffixes)} (needs {library})")
 
     def invoke(self, context, event):
         if self.directory and len(self.files):  # dropped on a 3D view

@@ -120,6 +120,16 @@ def readable() -> tuple[tuple[str, ...], dict[str, str]]:
     return tuple(ok), missing
 
 
+def missing_libraries() -> dict[str, list[str]]:
+    """{pip name: the suffixes it would read} for the reader libraries this Python lacks."""
+    from ._common import LIBRARIES
+
+    out: dict[str, list[str]] = {}
+    for suffix in sorted(readable()[1]):
+        out.setdefault(LIBRARIES[NEEDS[_FAMILIES[suffix]]][0], []).append(suffix)
+    return out
+
+
 def info(path, **options) -> dict:
     """What a file holds (shape [x, y, z], dtype, spacing, origin, units, arrays, value range
     where the header has it) without reading its voxel data."""

@@ -51,6 +51,17 @@ def test_a_misspelt_plot_argument_is_named_with_the_one_meant(empty_scene):
     assert sorted(o.name for o in bpy.data.objects) == before
 
 
+@pytest.mark.parametrize("option, hint", [
+    ("scale", r"scale= belongs to the transfer function: cmap=TransferFunction\.from_colormap"),
+    ("vmax", r"colour range as clim=\(vmin, vmax\)")])
+def test_a_transfer_function_option_given_to_plot_says_where_it_goes(empty_scene, option,
+                                                                     hint):
+    import numpy as np
+
+    with pytest.raises(volplot.VolplotError, match=hint):
+        volplot.plot(np.ones((8, 8, 8)), resolution=(16, 16), **{option: "log"})
+
+
 def test_a_constant_volume_warns_that_the_default_look_shows_nothing(empty_scene):
     import numpy as np
 

@@ -102,3 +102,17 @@ def test_as_volume_and_cli_info_use_the_readers(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "shape: (6, 5, 4)" in out and "dtype: float32" in out
     assert main(["info", str(tmp_path / "missing.npy")]) == 2
+
+
+def test_missing_reader_libraries_are_listed_once_each_with_their_formats(monkeypatch):
+    """The import dialog names each missing library once, with the formats it reads (it
+    listed every suffix, with the pinned version, cut off in the sidebar)."""
+    import importlib.util
+
+    import volplot.readers as readers
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name in ("pyvista", "nrrd") else real(name, *a))
+    assert readers.missing_libraries() == {
+        "pynrrd": [".nhdr", ".nrrd"], "pyvista": [".vti", ".vtk", ".vtr", ".vts", ".vtu"]}
