@@ -121,7 +121,9 @@ def page(entries: list[dict]) -> str:
         "scene rendered by Cycles (`check` preset) and by volplot's numpy reference caster, "
         "compared pixel by pixel (RMSE over linear RGB, docs/rendering.md). The first image "
         "is `volplot demo`, the one the README shows. Remake all of them, and this page, "
-        "with one command (a few minutes on two cores):")
+        "with one command (the last run, on two cores: "
+        + ", ".join(f"{e['name']} {e['seconds']:.0f} s" for e in entries)
+        + f"; {sum(e['seconds'] for e in entries) / 60:.0f} min in all):")
     after = (
         "Each example also takes `--quick` (small and fast; `tests/bpy/test_examples.py` runs "
         "them so and holds each check to its bound) and runs inside Blender, with the "
