@@ -837,7 +837,8 @@ def test_a_culled_volume_with_skipping_renders_as_the_full_one_marched(vol, data
     # hidden sample interpolates two zero entries only if the table is as fine as that cell
     # (a TF range of at least 255/4094 of the sampled one), and only if culling left the
     # sampled range as it was (a culled extreme voxel would move the table's entries).
-    lo, hi = (f(vol.array().min(), vol.background) for f in (min, max))
+    lo = min(float(vol.array().min()), vol.background)  # the sampled range (the table's)
+    hi = max(float(vol.array().max()), vol.background)
     tf = data.draw(sparse_transfer_functions(min_span=max(0.1, (hi - lo) * 255 / 4094)))
     culled = cull(vol, hidden_interval(tf, vol.background))
     assume((min(culled.array().min(), vol.background), max(culled.array().max(),
