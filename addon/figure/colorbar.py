@@ -145,13 +145,17 @@ def draw_colorbar(ax, tf, *, label=None, units=None, orientation="vertical", opa
 
 
 def clipped_ends(tf, data_range) -> list[str]:
-    """The ends of [vmin, vmax] that the data pass (by more than 1e-6 of the range)."""
-    if data_range is None:
+    """The ends of [vmin, vmax] that the data pass (by more than 1e-6 of the range) and
+    where the values beyond show: the TF clamps them to its end colour with an opacity
+    above 0 (values it makes transparent are not on the image, so not on the bar)."""
+    if data_range is None or tf.outside != "clamp":
         return []
     lo, hi = (float(v) for v in data_range)
     slack = 1e-6 * (tf.vmax - tf.vmin)
-    return [end for end, passed in (("min", lo < tf.vmin - slack), ("max", hi > tf.vmax + slack))
-            if passed]
+    alpha = tf.evaluate(np.array([tf.vmin, tf.vmax], float))[1]
+    return [end for end, passed, a in (("min", lo < tf.vmin - slack, alpha[0]),
+                                       ("max", hi > tf.vmax + slack, alpha[1]))
+            if passed and a > 0]
 
 
 def _extend_triangle(ax, tf, end: str, vertical: bool) -> float:

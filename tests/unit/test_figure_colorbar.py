@@ -234,7 +234,7 @@ def test_ends_the_data_pass_get_a_triangle_in_their_colour(orientation, data_ran
     from matplotlib.patches import Polygon
 
     fig, ax = _bar(orientation)
-    tf = _tf("linear")
+    tf = _tf("linear", opacity=0.5)
     drawn = draw_colorbar(ax, tf, data_range=data_range, orientation=orientation)
     assert drawn["extends"] == ends
     triangles = [p for p in ax.patches if isinstance(p, Polygon)]
@@ -245,6 +245,16 @@ def test_ends_the_data_pass_get_a_triangle_in_their_colour(orientation, data_ran
         value = tf.vmax if end == "max" else tf.vmin
         np.testing.assert_allclose(np.asarray(tri.get_facecolor()[:3]) * 255,
                                    _srgb255(tf, [value])[0], atol=1)
+
+
+def test_no_triangle_where_the_values_beyond_are_not_on_the_image():
+    """Values the TF makes transparent beyond its range (outside='transparent', or clear at
+    that end: the demo's paper look) are not shown, so the bar does not mark them."""
+    for tf in (_tf("linear", opacity=0.5).replace(outside="transparent"), _tf("linear")):
+        fig, ax = _bar("vertical")
+        assert draw_colorbar(ax, tf, data_range=(-1.0, 0.5))["extends"] == []
+    fig, ax = _bar("vertical")
+    assert draw_colorbar(ax, _tf("linear"), data_range=(0.0, 2.0))["extends"] == ["max"]
 
 
 # -- vector output -------------------------------------------------------------------------
