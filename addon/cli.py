@@ -136,7 +136,7 @@ def _job(args, out: Path, volume=None):
     """The volume and recipe the arguments describe (``volume``: already read, such as a
     time series' first frame; its provenance then names the input)."""
     from . import framing, label_maps, render_job
-    from .render_settings import preset
+    from .render_settings import background_value, preset
     from .volume import as_volume
 
     options = {"labels": True} if args.labels else {}
@@ -154,12 +154,12 @@ def _job(args, out: Path, volume=None):
                                   resolution=size, margin=0.14 if args.axes else 0.05,
                                   whole_box=args.axes)
     settings = preset(args.preset, samples=args.samples,
-                      background=_background(args.background))
+                      background=background_value(args.background, "--background"))
     figure = {"colorbar": args.colorbar, "scalebar": "first" if args.scalebar and
               len(views) > 1 else args.scalebar, "axes": args.axes,
               "title": args.title or "", "width": args.width, "dpi": args.dpi,
               "label": args.label or "", "space": args.orientation,
-              "background": _background(args.figure_background, "--figure-background"),
+              "background": background_value(args.figure_background, "--figure-background"),
               "depth": args.depth, "names": _names(args.names)}
     folder = out.parent if str(out.parent) else Path(".")
     recipe = render_job.recipe_for(source, volume, tf, cameras, settings, figure, folder,
@@ -354,12 +354,6 @@ def _names(text: str | None) -> dict | None:
             raise VolplotError(f"--names {text!r}: give VALUE=NAME pairs separated by commas, "
                                "such as 1=cortex,2=white matter")
     return names
-
-
-def _background(text: str, option: str = "--background"):
-    from .render_settings import background_value
-
-    return background_value(text, option)
 
 
 def convert(args) -> None:

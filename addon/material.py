@@ -256,7 +256,7 @@ def _clip_nodes(clip_planes, clip_box, domain_box=None, voxel: float = 1.0):
         n = np.asarray(normal, float)
         n = n / np.linalg.norm(n)
         offset = float(np.dot(n, np.asarray(point, float)))
-        tests.append((f"plane{i}", tuple(n), offset))
+        tests.append((f"plane{i}", tuple(n), offset, False))
     for key, box in (("box", clip_box), ("domain", domain_box)):
         if box is None:
             continue
@@ -264,17 +264,16 @@ def _clip_nodes(clip_planes, clip_box, domain_box=None, voxel: float = 1.0):
         for axis in range(3):
             e = np.zeros(3)
             e[axis] = 1.0
-            tests.append((f"{key}{axis}lo", tuple(e), float(lo[axis])))
-            tests.append((f"{key}{axis}hi", tuple(-e), float(-hi[axis])))
+            tests.append((f"{key}{axis}lo", tuple(e), float(lo[axis]), key == "domain"))
+            tests.append((f"{key}{axis}hi", tuple(-e), float(-hi[axis]), key == "domain"))
     if not tests:
         return None
     nodes = [dict(name="coords", type="ShaderNodeNewGeometry", label="Sample position (world)",
                   loc=(-1200, -500), frame="clip")]
     links = []
     prev = None
-    for k, (name, normal, offset) in enumerate(tests):
+    for k, (name, normal, offset, hard) in enumerate(tests):
         y = -500 - 160 * k
-        hard = name.startswith("domain")
         nodes += [
             dict(name=f"{name}.dot", type="ShaderNodeVectorMath", label=f"n·p, n={normal}",
                  loc=(-1000, y), frame="clip", props={"operation": "DOT_PRODUCT"},

@@ -25,7 +25,7 @@ from matplotlib.patches import Patch
 from ..colorspace import linear_to_srgb
 from ..errors import TransferFunctionError
 from ..transfer import TransferFunction
-from .overlays import true_minus
+from .overlays import axes_inches, true_minus
 
 ORIENTATIONS = ("vertical", "horizontal")
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
@@ -163,10 +163,8 @@ def _extend_triangle(ax, tf, end: str, vertical: bool) -> float:
     values beyond it (the TF's end colour); returns its height in points."""
     from matplotlib.patches import Polygon
 
-    box = ax.get_position()
-    fw, fh = ax.figure.get_size_inches()
-    across, along = (box.width * fw, box.height * fh) if vertical else (box.height * fh,
-                                                                      box.width * fw)
+    w, h = axes_inches(ax)
+    across, along = (w, h) if vertical else (h, w)
     k = across / along  # the triangle's height, in axes units along the bar
     tip, base = (1 + k, 1.0) if end == "max" else (-k, 0.0)
     corners = [(0, base), (1, base), (0.5, tip)]

@@ -139,8 +139,9 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
     pt = 1 / 72
     margin, gap = 3 * pt, 4 * pt
     bar_col = 0.78 if colorbar == "shared" else 0.0
-    if colorbar == "shared" and class_values(panels[0].tf) is not None:  # a legend, as wide
-        bar_col = max(bar_col, 0.19 + _legend_width(panels[0], font_size - 1))  # as its names
+    legend = colorbar == "shared" and class_values(panels[0].tf) is not None
+    if legend:  # as wide as its names
+        bar_col = max(bar_col, 0.19 + _legend_width(panels[0], font_size - 1))
     under = 0.55 if colorbar == "each" else 0.0  # a bar, its ticks and its label
     head = font_size * 1.5 * pt if any(p.title for p in panels) or letters else 0.0
     top = font_size * 1.8 * pt if title else 0.0
@@ -161,7 +162,7 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
     above = (2 * font_size + 6) * pt + (BAR_WIDTH if "max" in extends else 0.0)
     below = BAR_WIDTH if "min" in extends else 0.0
     grid_h = rows * cell + (rows - 1) * gap - head - under
-    if (colorbar == "shared" and class_values(panels[0].tf) is None
+    if (colorbar == "shared" and not legend
             and grid_h - max(0.1 * grid_h, above) - 0.1 * grid_h - below < MIN_BAR_LENGTH):
         bar_col, band = 0.0, 0.55
         pw, ph, cell, fh = grid(bar_col, band)
@@ -199,9 +200,8 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
         cax = fig.add_axes(((margin + 0.2 * grid_w) / fw, (margin + band - 0.19) / fh,
                             0.6 * grid_w / fw, 0.07 / fh))
         _colorbar(cax, panels[0], "horizontal", font_size, ink)
-    elif colorbar == "shared":
+    elif colorbar == "shared":  # beside the grid (its height as measured above)
         grid_top = fh - margin - top - head
-        grid_h = rows * cell + (rows - 1) * gap - head - under
         above, below = max(0.1 * grid_h, above), 0.1 * grid_h + below
         cax = fig.add_axes(((fw - margin - bar_col + 0.14) / fw, (grid_top - grid_h + below) / fh,
                             BAR_WIDTH / fw, (grid_h - above - below) / fh))
@@ -292,8 +292,7 @@ def _colorbar(cax, panel: Panel, orientation: str, font_size: float, ink) -> Non
     cax.tick_params(axis=across, labelsize=_smaller(font_size, 1.5))
     label = getattr(cax, f"{data}axis").label
     label.set_fontsize(_smaller(font_size, 0.5))
-    length = (cax.get_position().height * cax.figure.get_figheight() if data == "y"
-              else cax.get_position().width * cax.figure.get_figwidth())
+    length = overlays.axes_inches(cax)[1 if data == "y" else 0]
     if " (" in label.get_text() and _text_width(label.get_text(), label.get_fontsize()) > length:
         label.set_text(label.get_text().replace(" (", "\n(", 1))  # units on a line of their own
     getattr(cax, f"{across}axis").label.set_fontsize(_smaller(font_size, 1))

@@ -277,7 +277,7 @@ def draw_frame_axes(ax, camera, units: str = "", labels=("x", "y", "z"), nticks:
         step = 1.0 if key == "x" else -1.0  # screen y grows downwards
         ends = [centre[axis] + sign * step * (p - c_px) / ppu for p in (-0.5, size - 0.5)]
         lo, hi = min(ends), max(ends)
-        room = _axis_points(ax, key)
+        room = 72 * axes_inches(ax)[0 if key == "x" else 1]
         for n in range(nticks, 1, -1):
             values = [v for v in MaxNLocator(n, steps=[1, 2, 5, 10]).tick_values(lo, hi)
                       if lo <= v <= hi]
@@ -302,11 +302,11 @@ def draw_frame_axes(ax, camera, units: str = "", labels=("x", "y", "z"), nticks:
     return out
 
 
-def _axis_points(ax, key: str) -> float:
-    """The length in points of the panel's x or y side."""
+def axes_inches(ax) -> tuple[float, float]:
+    """The width and height of ``ax`` on its figure, in inches."""
     box = ax.get_position()
     fw, fh = ax.figure.get_size_inches()
-    return 72 * (box.width * fw if key == "x" else box.height * fh)
+    return box.width * fw, box.height * fh
 
 
 def draw_side_letters(ax, camera, space: str = "RAS", color="white", fontsize=7) -> dict:
