@@ -136,6 +136,7 @@ def _job(args, out: Path, volume=None):
     """The volume and recipe the arguments describe (``volume``: already read, such as a
     time series' first frame; its provenance then names the input)."""
     from . import framing, label_maps, render_job
+    from .figure.layout import axes_margin
     from .render_settings import background_value, preset
     from .volume import as_volume
 
@@ -150,9 +151,9 @@ def _job(args, out: Path, volume=None):
     volume = label_maps.reconcile(volume, tf)
     size = _size(args.size)
     views = args.views.split(",") if args.views else [args.view]
+    margin = axes_margin(args.width, len(views)) if args.axes else 0.05
     cameras = framing.frame_views(volume, tf, views, projection=args.projection,
-                                  resolution=size, margin=0.14 if args.axes else 0.05,
-                                  whole_box=args.axes)
+                                  resolution=size, margin=margin, whole_box=args.axes)
     settings = preset(args.preset, samples=args.samples,
                       background=background_value(args.background, "--background"))
     figure = {"colorbar": args.colorbar, "scalebar": "first" if args.scalebar and

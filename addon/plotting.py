@@ -29,6 +29,7 @@ from .look import default_transfer_function
 from .render_settings import preset as preset_settings
 from .scene import (
     PROP_KEY,
+    SKIN_WARNING,
     add_key_light,
     add_to_scene,
     camera_frame,
@@ -162,6 +163,7 @@ class Plot:
         ...                colorbar=True, scalebar=True, axes=True)  # doctest: +SKIP
         """
         from . import render_job
+        from .figure.layout import axes_margin
         from .render_settings import background_value
         from .render_settings import preset as make_preset
 
@@ -178,7 +180,9 @@ class Plot:
             views, projection = [np.subtract(cameras[0].position, cameras[0].target)], \
                 cameras[0].projection
         if views:
-            cameras = frame_views(self.volume, tf, views, projection, 0.14 if axes else 0.05,
+            margin = axes_margin(layout.get("width", "single"), len(views),
+                                 layout.get("columns")) if axes else 0.05
+            cameras = frame_views(self.volume, tf, views, projection, margin,
                                   self.camera.resolution, self.clip_planes, self.clip_box,
                                   whole_box=axes)
         if len(cameras) > 1 and layout.get("scalebar") is True:
@@ -190,7 +194,9 @@ class Plot:
                                background=background_value(background))
         recipe = render_job.recipe_for(None, self.volume, tf, cameras, settings, layout,
                                        Path(path).parent)
-        return render_job.run(recipe, path, volume=self.volume, check=check)
+        with warnings.catch_warnings():  # this plot's material gave it when it was made
+            warnings.filterwarnings("ignore", message=SKIN_WARNING)
+            return render_job.run(recipe, path, volume=self.volume, check=check)
 
     def reference(self, background=(0.0, 0.0, 0.0), filtered: bool = False, filter_samples=5,
                   camera=None, **options) -> np.ndarray:

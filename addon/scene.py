@@ -641,6 +641,11 @@ def with_required_fields(volume: Volume, tf) -> Volume:
     return volume
 
 
+#: How the warning about a visible grid background starts (a figure of a plot that gave
+#: it already does not repeat it).
+SKIN_WARNING = "the transfer function gives the grid background"
+
+
 def _domain_box(volume: Volume, tf):
     """The field's support (voxel centres ± one voxel) when its background is not
     transparent, else None. Cycles marches whole leaf nodes beyond the array, where the
@@ -654,7 +659,7 @@ def _domain_box(volume: Volume, tf):
         return None
     skin = "a translucent skin" if alpha < 0.5 else "an opaque skin (it hides the inside)"
     warnings.warn(
-        f"the transfer function gives the grid background ({volume.background:g}) opacity "
+        f"{SKIN_WARNING} ({volume.background:g}) opacity "
         f"{alpha:.3g}, so the volume's faces show as {skin} a voxel thick; to "
         "hide it, make the transfer function clear there (clim= or opacity_from= above it; "
         "--clim, --opacity-from) or give the volume a background it hides (background= of "

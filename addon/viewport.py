@@ -4,7 +4,7 @@ ranges that hold the data whatever its size (a brain at 1 unit per mm is 200 uni
 across).
 
 Only what the plot needs changes, and :func:`show` returns what it changed so the UI
-can say so. With ``exact_colours`` the scene's view transform becomes Standard, so the
+can say so. With ``exact_colors`` the scene's view transform becomes Standard, so the
 views show the colormap's own colours (AgX and Filmic tone-map them: a washed-out plot);
 the UI asks first (the import dialog's "Exact colours"). volplot's renders and figures
 use Standard whatever the scene says (volplot.scene_state).
@@ -33,7 +33,7 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def show(obj, context, exact_colours: bool = False) -> list[str]:
+def show(obj, context, exact_colors: bool = False) -> list[str]:
     """Make ``obj`` active and selected and the 3D views of ``context.screen`` show it;
     returns the settings changed, as "what old → new" strings."""
     changes: list[str] = []
@@ -54,7 +54,7 @@ def show(obj, context, exact_colours: bool = False) -> list[str]:
     _set(changes, scene.cycles, "use_preview_denoising", False, "viewport denoising")
     _set(changes, scene.cycles, "volume_preview_step_rate", float(view.step_rate),
          "viewport volume step rate")
-    if exact_colours:
+    if exact_colors:
         _set(changes, scene.view_settings, "view_transform", "Standard", "view transform")
         _set(changes, scene.view_settings, "look", "None", "look")
     for area in (context.screen.areas if context.screen else ()):

@@ -14,17 +14,23 @@ class VolplotSceneSettings(bpy.types.PropertyGroup):
     """What the Plot Expression box edits: the expression, its grid and first look."""
 
     expression: StringProperty(name="f(x, y, z)",
-                               default="x**2 + y**2 + z**2 - x**4 - y**4 - z**4")
-    extent: FloatProperty(name="Half width", default=1.0, min=1e-6,
+                               default="x**2 + y**2 + z**2 - x**4 - y**4 - z**4",
+                               description="A function of x, y and z: numbers, + - * / **, "
+                                           "sin, exp, sqrt, … (no Python code is run)")
+    extent: FloatProperty(name="Half Width", default=1.0, min=1e-6,
                           description="The expression is sampled on [-w, w]^3")
-    resolution: IntProperty(name="Voxels", default=64, min=2, max=1024)
-    cmap: StringProperty(name="Colormap", default="viridis", search=settings.cmap_search)
-    opacity: EnumProperty(name="Opacity", items=settings.OPACITY_ITEMS, default="default")
-    opacity_from: FloatProperty(name="Transparent below", default=0.0, min=0.0, max=100.0,
+    resolution: IntProperty(name="Voxels", default=64, min=2, max=1024,
+                            description="Samples along each axis")
+    cmap: StringProperty(name="Colormap", default="viridis", search=settings.cmap_search,
+                         description=settings.CMAP_TIP)
+    opacity: EnumProperty(name="Opacity", items=settings.OPACITY_ITEMS, default="default",
+                          description=settings.OPACITY_TIP)
+    opacity_from: FloatProperty(name="Transparent Below", default=0.0, min=0.0, max=100.0,
                                 subtype="PERCENTAGE",
                                 description="Percentile of the data below which the volume "
                                             "is transparent (0: none)")
-    view: EnumProperty(name="View", items=tuning.VIEW_ITEMS, default="figure")
+    view: EnumProperty(name="View", items=tuning.VIEW_ITEMS, default="figure",
+                       description="Where the camera looks from")
 
 
 CLASSES = (*settings.CLASSES, VolplotSceneSettings, *importing.CLASSES, *tuning.CLASSES,

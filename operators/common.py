@@ -33,8 +33,8 @@ def opacity_spec(name: str):
     return None if name == "default" else tf_settings.OPACITIES[name][1]
 
 
-EXACT_COLOURS = ("Exact colours", "Set the scene's view transform to Standard so the "
-                 "viewport shows the colormap's own colours (AgX and Filmic tone-map them)")
+EXACT_COLORS = ("Exact Colors", "Set the scene's view transform to Standard so the "
+                "viewport shows the colormap's own colors (AgX and Filmic tone-map them)")
 
 
 def adopt(op, context, plot, cmap: str, opacity: str, below: float | None = None,
@@ -53,7 +53,7 @@ def adopt(op, context, plot, cmap: str, opacity: str, below: float | None = None
         s.below, s.below_percentile = "percentile", below
     settings.fill(obj, s)  # they describe the material plot() made (culled grid kept)
     retune.remember_ramps(obj.data.materials[0])
-    changed = viewport.show(obj, context, exact_colours=op.exact_colours)
+    changed = viewport.show(obj, context, exact_colors=op.exact_colors)
     note = f"; set {', '.join(changed)}" if changed else ""
     op.report({"INFO"}, f"volplot: plotted {obj.name!r} ({_size(plot.volume)}){note}")
     return {"FINISHED"}

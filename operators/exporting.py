@@ -13,9 +13,9 @@ from .settings import BACKGROUND_VALUES
 _FORMATS = [(".pdf", "PDF", "Vector figure, fonts embedded"), (".svg", "SVG", "Vector figure"),
             (".png", "PNG", "Raster figure"), (".tif", "TIFF", "Raster figure")]
 _VIEWS = [("camera", "Camera", "The plot's camera, as the viewport shows it"),
-          ("three", "Three views", "Lateral (+x), top (+z) and front (-y), orthographic"),
+          ("three", "Three Views", "Lateral (+x), top (+z) and front (-y), orthographic"),
           ("iso", "Iso", "One orthographic view from the iso direction")]
-_WIDTHS = [("single", "Single column", "89 mm"), ("double", "Double column", "183 mm")]
+_WIDTHS = [("single", "Single Column", "89 mm"), ("double", "Double Column", "183 mm")]
 _QUALITY = [("preview", "Preview", "Fast, noisy"), ("publication", "Publication",
                                                    "Anti-aliased, within 1/255 of converged")]
 
@@ -29,15 +29,23 @@ class VOLPLOT_OT_export_figure(bpy.types.Operator, ExportHelper):
     filename_ext = ".pdf"
     filter_glob: StringProperty(default="*.pdf;*.svg;*.png;*.tif;*.tiff", options={"HIDDEN"})
     file_format: EnumProperty(name="Format", items=_FORMATS, default=".pdf",
-                              update=lambda self, ctx: self._set_ext())
-    views: EnumProperty(name="Views", items=_VIEWS, default="camera")
-    colorbar: BoolProperty(name="Colorbar", default=True)
-    scalebar: BoolProperty(name="Scale bar", default=True)
-    axes: BoolProperty(name="Axes", default=False)
-    title: StringProperty(name="Title")
-    width: EnumProperty(name="Width", items=_WIDTHS, default="single")
-    dpi: IntProperty(name="DPI", default=300, min=50, max=1200)
-    quality: EnumProperty(name="Quality", items=_QUALITY, default="publication")
+                              update=lambda self, ctx: self._set_ext(),
+                              description="The figure's file type")
+    views: EnumProperty(name="Views", items=_VIEWS, default="camera",
+                        description="The panels of the figure")
+    colorbar: BoolProperty(name="Colorbar", default=True,
+                           description="A colorbar with the opacity curve beside the panels")
+    scalebar: BoolProperty(name="Scale Bar", default=True,
+                           description="A bar of a round length in the data's units")
+    axes: BoolProperty(name="Axes", default=False,
+                       description="Axes with ticks in the data's units")
+    title: StringProperty(name="Title", description="The figure's title (empty: none)")
+    width: EnumProperty(name="Width", items=_WIDTHS, default="single",
+                        description="The journal column width")
+    dpi: IntProperty(name="DPI", default=300, min=50, max=1200,
+                     description="Dots per inch of the renders in the figure")
+    quality: EnumProperty(name="Quality", items=_QUALITY, default="publication",
+                          description="The render preset")
 
     @classmethod
     def poll(cls, context):

@@ -19,7 +19,7 @@ from ..addon import data_summary, readers
 from ..addon.plotting import scratch
 from ..addon.transfer import TransferFunction
 from . import settings
-from .common import EXACT_COLOURS, adopt, guarded, opacity_spec, output_resolution
+from .common import EXACT_COLORS, adopt, guarded, opacity_spec, output_resolution
 from .tasks import BackgroundTask
 
 _NAN = [("refuse", "Refuse", "Stop with an error naming the first NaN/Inf voxel"),
@@ -53,19 +53,21 @@ class VOLPLOT_OT_import_volume(bpy.types.Operator, ImportHelper, BackgroundTask)
     directory: StringProperty(subtype="DIR_PATH", options={"HIDDEN", "SKIP_SAVE"})
     files: CollectionProperty(type=bpy.types.OperatorFileListElement,
                               options={"HIDDEN", "SKIP_SAVE"})
-    cmap: StringProperty(name="Colormap", default="viridis",
-                         search=settings.cmap_search)
-    opacity: EnumProperty(name="Opacity", items=settings.OPACITY_ITEMS, default="default")
-    labels: BoolProperty(name="Label map", description="The values are class numbers: "
-                                                        "one colour per class")
-    override_spacing: BoolProperty(name="Override spacing",
+    cmap: StringProperty(name="Colormap", default="viridis", search=settings.cmap_search,
+                         description=settings.CMAP_TIP)
+    opacity: EnumProperty(name="Opacity", items=settings.OPACITY_ITEMS, default="default",
+                          description=settings.OPACITY_TIP)
+    labels: BoolProperty(name="Label Map", description="The values are class numbers: "
+                                                        "one color per class")
+    override_spacing: BoolProperty(name="Override Spacing",
                                    description="Use the spacing below, not the file's")
     spacing: FloatVectorProperty(name="Spacing", size=3, default=(1.0, 1.0, 1.0), min=1e-9,
                                  description="Voxel size along x, y, z (world units)")
-    nan: EnumProperty(name="NaN/Inf", items=_NAN, default="refuse")
+    nan: EnumProperty(name="NaN/Inf", items=_NAN, default="refuse",
+                      description="What to do with voxels that are not numbers")
     downsample: IntProperty(name="Downsample", default=1, min=1, max=16,
                             description="Keep every n-th voxel per axis (a quick preview)")
-    exact_colours: BoolProperty(name=EXACT_COLOURS[0], description=EXACT_COLOURS[1],
+    exact_colors: BoolProperty(name=EXACT_COLORS[0], description=EXACT_COLORS[1],
                                 default=True)
 
     def draw(self, context):
@@ -79,7 +81,7 @@ class VOLPLOT_OT_import_volume(bpy.types.Operator, ImportHelper, BackgroundTask)
         sub.prop(self, "spacing")
         col.prop(self, "nan")
         col.prop(self, "downsample")
-        col.prop(self, "exact_colours")
+        col.prop(self, "exact_colors")
         missing = readers.missing_libraries()
         if missing:  # one line per missing library, naming its formats
             box = col.box()
@@ -138,7 +140,7 @@ class VOLPLOT_FH_volume(bpy.types.FileHandler):
     """Drop volume files on a 3D view to plot them."""
 
     bl_idname = "VOLPLOT_FH_volume"
-    bl_label = "Volume plot (volplot)"
+    bl_label = "Volume Plot (volplot)"
     bl_import_operator = "volplot.import_volume"
     bl_file_extensions = ";".join(readers.readable()[0])
 
@@ -153,7 +155,7 @@ class VOLPLOT_OT_add_expression(bpy.types.Operator):
     bl_idname = "volplot.add_expression"
     bl_label = "Plot Expression"
     bl_options = {"REGISTER", "UNDO"}
-    exact_colours: BoolProperty(name=EXACT_COLOURS[0], description=EXACT_COLOURS[1],
+    exact_colors: BoolProperty(name=EXACT_COLORS[0], description=EXACT_COLORS[1],
                                 default=True)
 
     def execute(self, context):

@@ -26,22 +26,29 @@ from ..addon.scene import PROP_KEY, read_clips, read_material
 
 _SOURCES = [("colormap", "Colormap", "A colormap with an opacity curve"),
             ("preset", "Preset", "A CT preset (Hounsfield units)"),
-            ("labels", "Label map", "One colour per class"),
+            ("labels", "Label Map", "One color per class"),
             ("custom", "Custom", "The material as edited by hand or by a script")]
-_SCALES = [(s, s.capitalize(), f"{s} value axis") for s in ("linear", "log", "symlog")]
+_SCALES = [("linear", "Linear", "Colors spread evenly over the range"),
+           ("log", "Log", "Colors spread evenly over the range's orders of magnitude"),
+           ("symlog", "Symlog", "Logarithmic on both sides of zero, linear near it")]
 OPACITY_ITEMS = [(k, label, desc) for k, (label, _, desc) in tf_settings.OPACITIES.items()]
 _BELOW = [("none", "Off", "No threshold"), ("value", "Value", "Transparent below a value"),
           ("percentile", "Percentile", "Transparent below a percentile of the non-background "
            "voxels")]
 CT_ITEMS = [(k, k.removeprefix("ct_").replace("_", " ").title(), (f.__doc__ or "").split("\n")[0])
        for k, f in CT_PRESETS.items()]
-_MODES = [("emission", "Emission–absorption", "The volume-rendering integral (checkable)"),
+_MODES = [("emission", "Emission–Absorption", "The volume-rendering integral (checkable)"),
           ("lit", "Lit", "Light from a sun scattered by the volume (path traced)")]
-_BACKGROUNDS = [("black", "Black", ""), ("white", "White", ""),
+_BACKGROUNDS = [("black", "Black", "A black background"),
+                ("white", "White", "A white background"),
                 ("transparent", "Transparent", "Film transparency (PNG/TIFF alpha)")]
 #: Background names as the library takes them (linear RGB or "transparent").
 BACKGROUND_VALUES = {"black": (0.0, 0.0, 0.0), "white": (1.0, 1.0, 1.0),
                      "transparent": "transparent"}
+
+#: Tooltips shared by the settings and the operators that take the same choices.
+CMAP_TIP = "Any colormap name (matplotlib, cmocean, colorcet, …)"
+OPACITY_TIP = "The opacity curve over the value range"
 
 _quiet = 0  # > 0 while settings are filled in by code: no material rebuilds
 
@@ -179,55 +186,66 @@ class VolplotLabelClass(bpy.types.PropertyGroup):
     """One class of a label map."""
 
     value: IntProperty(name="Value", description="The class's value in the label grid")
-    name: StringProperty(name="Name", default="")
-    color: FloatVectorProperty(name="Colour", subtype="COLOR_GAMMA", size=3, min=0.0,
-                               max=1.0, default=(1.0, 1.0, 1.0), update=_changed)
-    visible: BoolProperty(name="Visible", default=True, update=_changed)
+    name: StringProperty(name="Name", default="", description="The class's name")
+    color: FloatVectorProperty(name="Color", subtype="COLOR_GAMMA", size=3, min=0.0,
+                               max=1.0, default=(1.0, 1.0, 1.0), update=_changed,
+                               description="The class's color")
+    visible: BoolProperty(name="Visible", default=True, update=_changed,
+                          description="Show this class (hidden classes are transparent)")
 
 
 class VolplotClipPlane(bpy.types.PropertyGroup):
     """A clip plane: an empty whose +Z points to the side kept."""
 
-    empty: PointerProperty(name="Empty", type=bpy.types.Object, update=_changed)
+    empty: PointerProperty(name="Empty", type=bpy.types.Object, update=_changed,
+                            description="The empty whose +Z arrow points to the side kept")
 
 
 class VolplotObjectSettings(bpy.types.PropertyGroup):
     """What the volplot panels edit for one volume."""
 
-    source: EnumProperty(name="Source", items=_SOURCES, default="colormap", update=_changed)
+    source: EnumProperty(name="Source", items=_SOURCES, default="colormap", update=_changed,
+                          description="Where the transfer function comes from")
     cmap: StringProperty(name="Colormap", default="viridis", search=cmap_search,
-                         update=_tf_changed,
-                         description="Any colormap name (matplotlib, cmocean, colorcet, …)")
+                         update=_tf_changed, description=CMAP_TIP)
     cmap_pick: EnumProperty(name="Colormaps", items=_cmap_swatches, update=_cmap_picked,
                             description="Pick a colormap by its swatch")
-    reverse: BoolProperty(name="Reverse", update=_tf_changed)
+    reverse: BoolProperty(name="Reverse", update=_tf_changed,
+                           description="Run the colormap from top to bottom")
     vmin: FloatProperty(name="Min", update=_tf_changed, precision=4,
                         description="The value at the colormap's bottom")
     vmax: FloatProperty(name="Max", default=1.0, update=_tf_changed, precision=4,
                         description="The value at the colormap's top")
-    scale: EnumProperty(name="Scale", items=_SCALES, default="linear", update=_tf_changed)
-    linthresh: FloatProperty(name="Linear below", default=1.0, min=1e-12, update=_tf_changed,
+    scale: EnumProperty(name="Scale", items=_SCALES, default="linear", update=_tf_changed,
+                         description="How values map onto the colormap")
+    linthresh: FloatProperty(name="Linear Below", default=1.0, min=1e-12, update=_tf_changed,
                              description="symlog: linear within ±this value")
     opacity: EnumProperty(name="Opacity", items=OPACITY_ITEMS, default="default",
-                          update=_tf_changed)
+                          update=_tf_changed, description=OPACITY_TIP)
     strength: FloatProperty(name="Strength", default=1.0, min=0.0, max=1.0,
                             subtype="FACTOR", update=_changed,
                             description="Multiplies the opacity curve")
-    below: EnumProperty(name="Transparent below", items=_BELOW, default="none",
-                        update=_tf_changed)
-    below_value: FloatProperty(name="Value", update=_tf_changed, precision=4)
+    below: EnumProperty(name="Transparent Below", items=_BELOW, default="none",
+                        update=_tf_changed, description="Hide the values below a threshold")
+    below_value: FloatProperty(name="Value", update=_tf_changed, precision=4,
+                               description="Values below this are transparent")
     below_percentile: FloatProperty(name="Percentile", default=50.0, min=0.0, max=100.0,
-                                    subtype="PERCENTAGE", update=_tf_changed)
-    unit_distance: FloatProperty(name="Unit distance", default=1.0, min=1e-9, soft_min=1e-6,
+                                    subtype="PERCENTAGE", update=_tf_changed,
+                                    description="Values below this percentile of the "
+                                                "non-background voxels are transparent")
+    unit_distance: FloatProperty(name="Unit Distance", default=1.0, min=1e-9, soft_min=1e-6,
                                  update=_changed, precision=4,
                                  description="Depth over which an opacity α leaves 1 − α "
                                              "of the light (smaller: more opaque)")
-    preset: EnumProperty(name="CT preset", items=CT_ITEMS, default="ct_bone", update=_changed)
+    preset: EnumProperty(name="CT Preset", items=CT_ITEMS, default="ct_bone", update=_changed,
+                          description="A CT transfer function (Hounsfield units)")
     classes: CollectionProperty(type=VolplotLabelClass)
-    active_class: IntProperty(name="Active class")
-    label_alpha: FloatProperty(name="Class opacity", default=1.0, min=0.0, max=1.0,
-                               subtype="FACTOR", update=_changed)
-    use_clip_box: BoolProperty(name="Clip box", update=_changed)
+    active_class: IntProperty(name="Active Class", description="The class selected in the list")
+    label_alpha: FloatProperty(name="Class Opacity", default=1.0, min=0.0, max=1.0,
+                               subtype="FACTOR", update=_changed,
+                               description="The opacity of every shown class")
+    use_clip_box: BoolProperty(name="Clip Box", update=_changed,
+                               description="Show only the part of the volume inside a box")
     clip_min: FloatVectorProperty(name="From", size=3, min=0.0, max=1.0, default=(0, 0, 0),
                                   subtype="XYZ", update=_changed,
                                   description="Box start, as a fraction of the grid per axis")
@@ -235,7 +253,8 @@ class VolplotObjectSettings(bpy.types.PropertyGroup):
                                   subtype="XYZ", update=_changed,
                                   description="Box end, as a fraction of the grid per axis")
     clip_planes: CollectionProperty(type=VolplotClipPlane)
-    mode: EnumProperty(name="Shading", items=_MODES, default="emission", update=_changed)
+    mode: EnumProperty(name="Shading", items=_MODES, default="emission", update=_changed,
+                        description="How the volume is shaded")
     background: EnumProperty(name="Background", items=_BACKGROUNDS, default="black",
                              description="Background of Check and Export Figure renders")
     error: StringProperty(name="Error", options={"SKIP_SAVE"},

@@ -12,8 +12,9 @@ from ..addon.transfer import TransferFunction
 from . import settings
 from .common import active_plot, guarded, redraw
 
-VIEW_ITEMS = [(v, v, f"Look from {v}")
-              for v in ("figure", "iso", "+x", "-x", "+y", "-y", "+z", "-z")]
+VIEW_ITEMS = [("figure", "Figure", "A three-quarter view from slightly above"),
+              ("iso", "Iso", "From the (1, 1, 1) direction"),
+              *((v, v, f"Look from {v}") for v in ("+x", "-x", "+y", "-y", "+z", "-z"))]
 _PRESETS = [(p, p.capitalize(), f"The '{p}' render preset") for p in
             ("check", "preview", "publication", "unbiased")]
 
@@ -33,7 +34,8 @@ class VOLPLOT_OT_set_range(_OnPlot, bpy.types.Operator):
 
     bl_idname = "volplot.set_range"
     bl_label = "Set Value Range"
-    which: EnumProperty(items=[("robust", "Robust", "1st to 99th percentile of the "
+    which: EnumProperty(name="Range", description="Which range of the data",
+                        items=[("robust", "Robust", "1st to 99th percentile of the "
                                 "non-background voxels"),
                                ("full", "Full", "The data's minimum to maximum")])
 
@@ -56,7 +58,8 @@ class VOLPLOT_OT_ct_preset(_OnPlot, bpy.types.Operator):
 
     bl_idname = "volplot.ct_preset"
     bl_label = "CT Preset"
-    preset: EnumProperty(items=settings.CT_ITEMS)
+    preset: EnumProperty(name="Preset", items=settings.CT_ITEMS,
+                         description="A CT transfer function (Hounsfield units)")
 
     def execute(self, context):
         obj = active_plot(context)
@@ -83,12 +86,13 @@ class VOLPLOT_OT_auto_unit_distance(_OnPlot, bpy.types.Operator):
 
 
 class VOLPLOT_OT_add_clip_plane(_OnPlot, bpy.types.Operator):
-    """Add a clip plane through the volume's centre: an empty whose +Z arrow points to
+    """Add a clip plane through the volume's center: an empty whose +Z arrow points to
     the side kept; move or rotate it in the viewport"""
 
     bl_idname = "volplot.add_clip_plane"
     bl_label = "Add Clip Plane"
-    axis: EnumProperty(items=[(a, a, f"Keep the side towards {a}") for a in
+    axis: EnumProperty(name="Axis", description="The side of the volume kept",
+                       items=[(a, a, f"Keep the side towards {a}") for a in
                               ("+X", "-X", "+Y", "-Y", "+Z", "-Z")], default="+X")
 
     def execute(self, context):
@@ -116,7 +120,8 @@ class VOLPLOT_OT_remove_clip_plane(_OnPlot, bpy.types.Operator):
 
     bl_idname = "volplot.remove_clip_plane"
     bl_label = "Remove Clip Plane"
-    index: IntProperty()
+    index: IntProperty(name="Index", description="Which clip plane (from 0)",
+                       options={"HIDDEN", "SKIP_SAVE"})
 
     def execute(self, context):
         obj = active_plot(context)
@@ -184,7 +189,8 @@ class VOLPLOT_OT_frame_camera(_OnPlot, bpy.types.Operator):
 
     bl_idname = "volplot.frame_camera"
     bl_label = "Frame Camera"
-    view: EnumProperty(name="View", items=VIEW_ITEMS, default="figure")
+    view: EnumProperty(name="View", items=VIEW_ITEMS, default="figure",
+                       description="Where the camera looks from")
 
     def execute(self, context):
         obj = active_plot(context)
@@ -194,13 +200,14 @@ class VOLPLOT_OT_frame_camera(_OnPlot, bpy.types.Operator):
 
 
 class VOLPLOT_OT_apply_preset(bpy.types.Operator):
-    """Set the scene's Cycles and colour-management settings to a volplot render preset
+    """Set the scene's Cycles and color management settings to a volplot render preset
     (this changes the scene's render settings; F12 then renders as volplot does)"""
 
     bl_idname = "volplot.apply_preset"
     bl_label = "Apply Render Preset"
     bl_options = {"REGISTER", "UNDO"}
-    preset: EnumProperty(name="Preset", items=_PRESETS, default="preview")
+    preset: EnumProperty(name="Preset", items=_PRESETS, default="preview",
+                         description="The render preset")
 
     def execute(self, context):
         return guarded(self, lambda: (apply_settings(self.preset, context.scene),

@@ -1,6 +1,7 @@
 """What the volplot panels draw, shared by the 3D view's sidebar and Object properties."""
 
 import json
+import textwrap
 
 import bpy
 
@@ -8,6 +9,23 @@ from ..addon import retune
 from ..operators.checking import CHECK_KEY
 from ..operators.settings import CT_ITEMS
 from .previews import histogram_icon, swatch_icon
+
+#: Pixels an average character of Blender's interface font takes at UI scale 1.
+CHAR_PIXELS = 7.0
+
+
+def message(layout, text: str, icon: str = "NONE", width: float | None = None) -> list[str]:
+    """``text`` as labels wrapped to the region's width (a label is one line, cut where
+    the region ends), the icon on the first; returns the lines."""
+    region = bpy.context.region
+    if width is None:
+        width = region.width if region is not None else 300
+    scale = bpy.context.preferences.system.ui_scale or 1.0
+    lines = textwrap.wrap(text, max(16, int((width - 40) / (CHAR_PIXELS * scale)))) or [""]
+    col = layout.column(align=True)
+    for k, line in enumerate(lines):
+        col.label(text=line, icon=icon if k == 0 else ("BLANK1" if icon != "NONE" else "NONE"))
+    return lines
 
 
 def _split(layout):
@@ -17,7 +35,7 @@ def _split(layout):
 
 
 class VOLPLOT_UL_classes(bpy.types.UIList):
-    """A label map's classes: shown, colour, name, value."""
+    """A label map's classes: shown, color, name, value."""
 
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname):
         row = layout.row(align=True)
@@ -43,9 +61,9 @@ def transfer_function(layout, obj, context):
     if s.error:
         box = layout.box()
         box.alert = True
-        box.label(text=s.error, icon="ERROR")
+        message(box, s.error, "ERROR")
     elif s.warning:
-        layout.box().label(text=s.warning, icon="INFO")
+        message(layout.box(), s.warning, "INFO")
     layout.row().prop(s, "source", expand=True)
     unit = 20.0 * (context.preferences.system.ui_scale or 1.0)
     width = context.region.width if context.region else 300
@@ -55,8 +73,8 @@ def transfer_function(layout, obj, context):
         layout.template_list("VOLPLOT_UL_classes", "", s, "classes", s, "active_class", rows=4)
         _split(layout.column()).prop(s, "label_alpha")
     elif s.source == "custom":
-        col.label(text="Ramps edited by hand: kept as they are.", icon="NODETREE")
-        col.label(text="A colormap or preset replaces them.")
+        message(col, "Ramps edited by hand: kept as they are. A colormap or preset "
+                     "replaces them.", "NODETREE")
     elif s.source == "preset":
         col.prop(s, "preset")
         col.prop(s, "strength")
@@ -69,25 +87,25 @@ def transfer_function(layout, obj, context):
         row.prop(s, "vmin")
         row.prop(s, "vmax")
         row = layout.row(align=True)
-        row.operator("volplot.set_range", text="Robust range").which = "robust"
-        row.operator("volplot.set_range", text="Full range").which = "full"
+        row.operator("volplot.set_range", text="Robust Range").which = "robust"
+        row.operator("volplot.set_range", text="Full Range").which = "full"
         col = _split(layout.column())
         col.prop(s, "scale")
         if s.scale == "symlog":
             col.prop(s, "linthresh")
         col.prop(s, "opacity")
         col.prop(s, "strength")
-        col.prop(s, "below", text="Transparent below")
+        col.prop(s, "below")
         if s.below == "value":
             col.prop(s, "below_value")
         elif s.below == "percentile":
             col.prop(s, "below_percentile")
     row = col.row(align=True)
-    row.prop(s, "unit_distance", text=f"Unit dist. ({_units(obj)})")
+    row.prop(s, "unit_distance", text=f"Unit Dist. ({_units(obj)})")
     row.operator("volplot.auto_unit_distance", text="", icon="FILE_REFRESH")
     header, body = layout.panel(f"volplot_ct_{int(_looks_like_ct(obj))}",
                                 default_closed=not _looks_like_ct(obj))
-    header.label(text="CT presets (Hounsfield units)")
+    header.label(text="CT Presets (Hounsfield Units)")
     if body is not None:
         grid = body.grid_flow(columns=3, align=True)
         for key, label, _ in CT_ITEMS:
@@ -128,20 +146,20 @@ def look(layout, obj, context):
                               icon="SCENE")
     view = context.scene.view_settings.view_transform
     if view != "Standard":
-        layout.label(text=f"Viewport colours pass through {view}; volplot's renders and "
-                          "figures use Standard", icon="INFO")
+        message(layout, f"Viewport colors pass through {view}; volplot's renders and "
+                        "figures use Standard", "INFO")
 
 
 def check_export(layout, obj):
     """Check Against Reference (with its last numbers) and Export Figure."""
     col = layout.column()
     if obj.volplot_settings.mode != "emission":
-        col.label(text="Lit plots are path traced: nothing exact to check", icon="INFO")
+        message(col, "Lit plots are path traced: nothing exact to check", "INFO")
     col.operator("volplot.check_render", icon="CHECKMARK")
     if CHECK_KEY in obj:
         c = json.loads(obj[CHECK_KEY])
-        col.label(text=f"Last check: RMSE {c['rmse']:.1e}, max {c['max_abs']:.1e}, "
-                       f"{c['size'][0]}×{c['size'][1]} px")
+        message(col, f"Last check: RMSE {c['rmse']:.1e}, max {c['max_abs']:.1e}, "
+                     f"{c['size'][0]}×{c['size'][1]} px")
     col.operator("volplot.export_figure", icon="IMAGE_DATA")
 
 
@@ -149,7 +167,7 @@ def new_plot(layout, context):
     """Import a file, or plot an expression (a closed sub-panel)."""
     layout.operator("volplot.import_volume", text="Import Volume…", icon="FILE_VOLUME")
     header, body = layout.panel("volplot_expression", default_closed=True)
-    header.label(text="Plot an expression")
+    header.label(text="Expression")
     if body is None:
         return
     s = context.scene.volplot
@@ -159,6 +177,6 @@ def new_plot(layout, context):
     col.prop(s, "resolution")
     col.prop(s, "cmap", icon_value=swatch_icon(s.cmap))
     col.prop(s, "opacity")
-    col.prop(s, "opacity_from", text="Transparent below")
+    col.prop(s, "opacity_from")
     col.prop(s, "view")
     body.operator("volplot.add_expression", icon="VOLUME_DATA")

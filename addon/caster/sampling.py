@@ -86,9 +86,14 @@ def lerp_rows(table, j, f):
     out += lo
     return out
 
+
 def sample_range(data, background=0.0):
-    """Values a trilinear sample can take: the data range and the background."""
+    """Values a trilinear sample can take: the data range and the background. A range
+    too narrow for float32 table indices (a width near the smallest floats, whose
+    reciprocal overflows) counts as a single value."""
     lo = min(float(np.min(data)), background)
     hi = max(float(np.max(data)), background)
+    if hi > lo and (hi - lo) * float(np.finfo(np.float32).max) < 2.0**16:
+        hi = lo
     return lo, hi
 

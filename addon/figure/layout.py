@@ -70,6 +70,19 @@ class Panel:
     overlays: dict = field(default_factory=dict)
 
 
+#: Room (points) the projected box axes' tick labels and names take around the box.
+AXES_LABEL_ROOM_PT = 14.0
+
+
+def axes_margin(width, views: int, columns: int | None = None) -> float:
+    """The framing margin (a fraction of the render's width, Camera.frame's ``margin``)
+    that leaves room inside each render for its box axes' labels, in a figure ``width``
+    wide with ``views`` panels in ``columns`` (default: one row) beside a colorbar."""
+    cols = columns or views
+    panel = max((width_inches(width) - 0.78) / cols, 0.3)
+    return max(0.14, AXES_LABEL_ROOM_PT / 72 / panel)
+
+
 def width_inches(width) -> float:
     """A figure width from "single", "double", "one-and-half", a number of millimetres, or
     a string "85mm" / "3.5in"."""
@@ -227,9 +240,6 @@ def _draw_overlays(ax, panel: Panel, scalebar: bool, axes: bool, font_size: floa
     the render, ``over`` on it."""
     drawn = {}
     aligned = overlays.axis_aligned(panel.camera) is not None
-    if scalebar:
-        drawn["scalebar"] = overlays.draw_scalebar(ax, panel.camera, panel.units, color=over,
-                                                   fontsize=_smaller(font_size, 1))
     if axes and aligned:
         drawn["axes"] = overlays.draw_frame_axes(ax, panel.camera, panel.units,
                                                  fontsize=_smaller(font_size, 0.5), color=ink)
@@ -246,6 +256,10 @@ def _draw_overlays(ax, panel: Panel, scalebar: bool, axes: bool, font_size: floa
         drawn["orientation"] = overlays.draw_orientation(ax, panel.camera, panel.space,
                                                          color=over,
                                                          fontsize=_smaller(font_size, 1))
+    if scalebar:  # last, in a corner the labels above leave free
+        drawn["scalebar"] = overlays.draw_scalebar(ax, panel.camera, panel.units, color=over,
+                                                   fontsize=_smaller(font_size, 1),
+                                                   avoid=list(ax.texts))
     return drawn
 
 

@@ -90,33 +90,61 @@ def _luminance(color) -> float:
     return 0.2126 * r + 0.7152 * g + 0.0722 * b
 
 
+#: Where a scale bar may go, in the order tried (the orientation triad takes upper right).
+CORNERS = ("lower right", "lower left", "upper left", "upper right")
+
+
 def draw_scalebar(ax, camera, units: str = "", fraction: float = 0.25, length=None,
-                  color="white", location: str = "lower right", fontsize=7) -> dict:
+                  color="white", location: str = "lower right", fontsize=7,
+                  avoid=()) -> dict:
     """A bar of a round world ``length`` (default: the 1-2-5 length nearest below
     ``fraction`` of the image width) in the render's pixels, labelled with its length and
     ``units``; in perspective the length holds at the target's depth, and the label says so.
 
-    Returns {"length": world length, "pixels": its length in render pixels, "line": …}.
+    ``location`` is one of :data:`CORNERS`; with ``avoid`` (artists already drawn, such as
+    the axes' labels) the bar goes to the first corner, from ``location`` on, where it
+    overlaps none of them (``location`` if none is free).
+
+    Returns {"length": world length, "pixels": its length in render pixels, "line": …,
+    "text": …, "location": the corner used}.
     """
-    w, h = camera.resolution
-    ppu = pixels_per_unit(camera)
-    length = float(length) if length is not None else nice_length(fraction * w / ppu)
-    pixels = length * ppu
-    if location not in ("lower right", "lower left"):
-        raise VolplotError(f"scale bar location {location!r}: use 'lower right' or "
-                           "'lower left'")
-    pad = 0.05 * min(w, h)
-    x1 = w - 0.5 - pad if location == "lower right" else -0.5 + pad + pixels
-    x0, y = x1 - pixels, h - 0.5 - pad
-    (line,) = ax.plot([x0, x1], [y, y], color=color, linewidth=2, solid_capstyle="butt",
-                      path_effects=_halo(color))
+    if location not in CORNERS:
+        raise VolplotError(f"scale bar location {location!r}: use one of {list(CORNERS)}")
+    w = camera.resolution[0]
+    length = float(length) if length is not None else nice_length(
+        fraction * w / pixels_per_unit(camera))
     label = f"{length:g} {'voxel' if units == 'voxels' and length == 1 else units}".strip()
     if camera.projection != "ORTHO":
         label += " (at centre)"
-    right = location == "lower right"
-    text = ax.text(x1 if right else x0, y - 0.02 * h, label, color=color, va="bottom",
+    boxes = [a.get_window_extent() for a in avoid]
+    order = [location] + [c for c in CORNERS if c != location] if boxes else [location]
+    for corner in order:
+        bar = _scalebar_at(ax, camera, length, label, color, corner, fontsize)
+        if not any(b.overlaps(mine) for b in boxes
+                   for mine in (bar["line"].get_window_extent(),
+                                bar["text"].get_window_extent())):
+            return bar
+        bar["line"].remove()
+        bar["text"].remove()
+    return _scalebar_at(ax, camera, length, label, color, location, fontsize)
+
+
+def _scalebar_at(ax, camera, length: float, label: str, color, corner: str,
+                 fontsize) -> dict:
+    """The bar and its label drawn in ``corner`` (label on the image's inner side)."""
+    w, h = camera.resolution
+    pixels = length * pixels_per_unit(camera)
+    pad = 0.05 * min(w, h)
+    right, lower = corner.endswith("right"), corner.startswith("lower")
+    x1 = w - 0.5 - pad if right else -0.5 + pad + pixels
+    x0, y = x1 - pixels, (h - 0.5 - pad) if lower else (-0.5 + pad)
+    (line,) = ax.plot([x0, x1], [y, y], color=color, linewidth=2, solid_capstyle="butt",
+                      path_effects=_halo(color))
+    text = ax.text(x1 if right else x0, y - 0.02 * h if lower else y + 0.02 * h, label,
+                   color=color, va="bottom" if lower else "top",
                    ha="right" if right else "left", fontsize=fontsize)
-    return {"length": length, "pixels": pixels, "line": line, "text": text}
+    return {"length": length, "pixels": pixels, "line": line, "text": text,
+            "location": corner}
 
 
 def box_edges(bounds) -> list[tuple[int, np.ndarray, np.ndarray]]:
@@ -141,11 +169,11 @@ def draw_axes(ax, camera, bounds, units: str = "", labels=("x", "y", "z"), color
     units along one outer edge per axis, projected through ``camera``.
 
     For each axis the tick edge is the parallel edge drawn farthest from the box's
-    projected centre, towards the image's bottom (x, y) or left (z). Returns
-    {"edges": [(axis, (x0, y0), (x1, y1))], "ticks": {axis: (values, px, py)}}.
+    projected centre, towards the image's bottom (x, y) or left (z); it carries as many
+    ticks (up to ``nticks``) as its labels fit side by side, and none when even two would
+    overlap (an edge seen end on). Returns {"edges": [(axis, (x0, y0), (x1, y1))],
+    "ticks": {axis: (values, px, py)}}.
     """
-    from matplotlib.ticker import MaxNLocator
-
     lo, hi = (np.asarray(b, float) for b in bounds)
     centre = camera.project((lo + hi) / 2)
     cx, cy = float(centre[0]), float(centre[1])
@@ -159,11 +187,23 @@ def draw_axes(ax, camera, bounds, units: str = "", labels=("x", "y", "z"), color
         score = (my - cy) if axis < 2 else (cx - mx)
         if axis not in best or score > best[axis][0]:
             best[axis] = (score, start, mx, my)
+    points_per_pixel = 72 * axes_inches(ax)[0] / camera.resolution[0]
     for axis, (_, start, mx, my) in best.items():
-        slack = 1e-9 * abs(hi[axis] - lo[axis])
-        locator = MaxNLocator(nticks, steps=[1, 2, 5, 10])
-        values = [v for v in locator.tick_values(lo[axis], hi[axis])
-                  if lo[axis] - slack <= v <= hi[axis] + slack]
+        end = start.copy()
+        end[axis] = hi[axis]
+        ex, ey, _ = camera.project(np.stack([start, end]))
+        along = np.array([ex[1] - ex[0], ey[1] - ey[0]]) * points_per_pixel
+        span = float(np.linalg.norm(along))
+        d = np.abs(along) / (span or 1.0)
+
+        def fits(values, d=d, span=span):  # neighbours' labels clear across or down
+            apart = span / max(len(values) - 1, 1)
+            across = fontsize * (0.62 * _widest(values) + 0.3)
+            return len(values) > 1 and (apart * d[0] >= across or apart * d[1] >= 1.3 * fontsize)
+
+        values = fitting_ticks(lo[axis], hi[axis], nticks, fits, least=0)
+        if not values:  # an edge seen end on: no room for two labels
+            continue
         points = np.repeat(start[None], len(values), axis=0)
         points[:, axis] = values
         px, py, _ = camera.project(points)
@@ -184,6 +224,27 @@ def draw_axes(ax, camera, bounds, units: str = "", labels=("x", "y", "z"), color
                                       if upright else align))
         ticks[axis] = (values, px, py)
     return {"edges": drawn, "ticks": ticks}
+
+
+def fitting_ticks(lo: float, hi: float, nticks: int, fits, least: int = 2) -> list[float]:
+    """Round (1-2-5) tick values within [lo, hi]: the most, up to ``nticks``, that
+    ``fits(values)`` accepts, down to the outermost two of the coarsest; when none fits,
+    those of ``least`` ticks (none for 0)."""
+    from matplotlib.ticker import MaxNLocator
+
+    slack = 1e-9 * abs(hi - lo)
+    for n in range(nticks, 1, -1):
+        values = [v for v in MaxNLocator(n, steps=[1, 2, 5, 10]).tick_values(lo, hi)
+                  if lo - slack <= v <= hi + slack]
+        if n <= least or fits(values):
+            return values
+    ends = values[:: max(len(values) - 1, 1)]
+    return ends if len(ends) == 2 and fits(ends) else []
+
+
+def _widest(values) -> int:
+    """Characters in the longest of ``values``' labels."""
+    return max((len(number_text(v)) for v in values), default=0)
 
 
 def _away(out) -> dict:
@@ -261,8 +322,6 @@ def draw_frame_axes(ax, camera, units: str = "", labels=("x", "y", "z"), nticks:
     would not fit side by side in the panel), and axis labels with units (a reversed axis,
     values falling to the right or downwards, is labelled with an arrow). Returns
     {"x": (axis, values, pixels), "y": (axis, values, pixels)}."""
-    from matplotlib.ticker import MaxNLocator
-
     aligned = axis_aligned(camera)
     if aligned is None:
         raise VolplotError("frame axes need an orthographic view along a world axis; use "
@@ -278,13 +337,11 @@ def draw_frame_axes(ax, camera, units: str = "", labels=("x", "y", "z"), nticks:
         ends = [centre[axis] + sign * step * (p - c_px) / ppu for p in (-0.5, size - 0.5)]
         lo, hi = min(ends), max(ends)
         room = 72 * axes_inches(ax)[0 if key == "x" else 1]
-        for n in range(nticks, 1, -1):
-            values = [v for v in MaxNLocator(n, steps=[1, 2, 5, 10]).tick_values(lo, hi)
-                      if lo <= v <= hi]
-            widest = max(len(number_text(v)) for v in values) if values else 0
-            need = fontsize * (0.62 * widest + 0.9) if key == "x" else fontsize * 1.6
-            if len(values) * need <= room:
-                break
+        each = (lambda values: fontsize * (0.62 * _widest(values) + 0.9)) if key == "x" \
+            else (lambda values: fontsize * 1.6)
+        values = fitting_ticks(lo, hi, nticks,
+                               lambda values, each=each, room=room: len(values) * each(values)
+                               <= room)
         pixels = [c_px + sign * step * (v - centre[axis]) * ppu for v in values]
         name = f"{labels[axis]} ({units})" if units else labels[axis]
         if sign < 0:  # values fall to the right (x) or upwards (y)

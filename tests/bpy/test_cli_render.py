@@ -338,3 +338,22 @@ def test_plot_figure_takes_the_figure_colour_by_name(empty_scene, tmp_path):
 
     with pytest.raises(SceneError, match="unknown figure options \\['colour'\\]"):
         p.figure(tmp_path / "g.png", colour="red")
+
+
+def test_a_figure_does_not_repeat_the_plots_skin_warning(empty_scene, tmp_path):
+    """A plot whose transfer function shows the grid background warns once, when it is
+    made; its figure renders the same material and says nothing more about it."""
+    import warnings
+
+    import volplot
+    from volplot.scene import SKIN_WARNING
+    from volplot.transfer import TransferFunction
+
+    tf = TransferFunction.from_colormap("viridis", vmin=-1, vmax=1)  # 0 is half opaque
+    with pytest.warns(UserWarning, match=SKIN_WARNING):
+        p = volplot.plot("exp(-4*(x*x + y*y + z*z))", shape=(12, 12, 12), cmap=tf,
+                         resolution=(24, 24))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        p.figure(tmp_path / "f.png", samples=1, dpi=30)
+    assert not [w for w in caught if SKIN_WARNING in str(w.message)]

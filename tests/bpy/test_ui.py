@@ -5,6 +5,7 @@ the Blender UI)."""
 
 import importlib.util
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -463,3 +464,86 @@ def test_every_panel_draws_existing_properties_and_operators(ext, scene, tmp_pat
                    "background", "volplot.check_render", "volplot.export_figure",
                    "volplot.add_expression", "volplot.import_volume", "linthresh"):
         assert needed in drawn, needed
+
+
+#: British spellings; Blender's interface is in US English, and so is volplot's.
+BRITISH = re.compile(r"colour|centre|grey|normalis|behaviour|visualis|analys", re.I)
+#: Lower-case words a Title Case name may hold (Blender's interface guidelines).
+LOWER = {"volplot", "from", "with", "into", "over", "onto", "than"}
+
+
+def _not_title_case(text: str) -> list[str]:
+    """Words of four or more letters in ``text`` that Title Case would capitalise."""
+    return [w for w in re.findall(r"[A-Za-z]+", text)
+            if len(w) >= 4 and w[0].islower() and w not in LOWER]
+
+
+def _ui_texts(ext):
+    """(where, name, description, enum items) of every property, operator, menu and panel
+    the extension registers, as Blender shows them."""
+    out = []
+    for cls in ext._CLASSES:
+        if issubclass(cls, bpy.types.Operator):
+            rna = getattr(bpy.ops, cls.bl_idname.split(".")[0])
+            rna = getattr(rna, cls.bl_idname.split(".")[1]).get_rna_type()
+            out.append((cls.bl_idname, cls.bl_label, rna.description, ()))
+            props = rna.properties
+        elif issubclass(cls, bpy.types.PropertyGroup):
+            props = cls.bl_rna.properties
+        else:
+            out.append((cls.__name__, getattr(cls, "bl_label", "") or "x",
+                        cls.__doc__ or "", ()))
+            continue
+        for p in props:
+            if p.identifier in ("rna_type", "name") or p.is_hidden or p.type == "COLLECTION":
+                continue
+            items = [(i.name, i.description) for i in getattr(p, "enum_items", ())]
+            out.append((f"{cls.__name__}.{p.identifier}", p.name, p.description, items))
+    return out
+
+
+def test_every_ui_text_has_a_tooltip_title_case_and_us_spelling(ext):
+    """Every property, enum item and operator has a tooltip; names are in Title Case and
+    every text in US spelling, as in the rest of Blender's interface."""
+    import ast
+
+    problems = []
+    for where, name, description, items in _ui_texts(ext):
+        if not description.strip():
+            problems.append(f"{where}: no tooltip")
+        for item, item_description in items:
+            if not item_description.strip():
+                problems.append(f"{where} item {item!r}: no tooltip")
+            if _not_title_case(item):
+                problems.append(f"{where} item {item!r}: not Title Case")
+        if _not_title_case(name):
+            problems.append(f"{where} {name!r}: not Title Case")
+    for path in [*ROOT.glob("operators/*.py"), *ROOT.glob("panels/*.py")]:
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Constant) and isinstance(node.value, str) \
+                    and BRITISH.search(node.value):
+                problems.append(f"{path.name}:{node.lineno}: {node.value[:60]!r}")
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and (
+                    node.func.attr in ("operator", "prop", "operator_menu_enum")
+                    or (node.func.attr == "label" and getattr(node.func.value, "id", "")
+                        == "header")):  # buttons, fields and section headers
+                for kw in node.keywords:
+                    if kw.arg == "text" and isinstance(kw.value, ast.Constant) \
+                            and _not_title_case(kw.value.value):
+                        problems.append(f"{path.name}:{node.lineno}: {kw.value.value!r} "
+                                        "is not Title Case")
+    assert not problems, "\n".join(problems)
+
+
+def test_long_messages_wrap_to_the_sidebar(ext):
+    """A label is one line that Blender cuts where the region ends: panel messages (errors
+    included) are wrapped to the region's width, every word kept."""
+    drawing = importlib.import_module(f"{PACKAGE}.panels.drawing")
+    text = ("the transfer function gives the grid background (0) opacity 0.5, so the "
+            "volume's faces show as a translucent skin a voxel thick")
+    narrow = drawing.message(FakeLayout([]), text, "INFO", width=200)
+    wide = drawing.message(FakeLayout([]), text, "INFO", width=1200)
+    per_line = (200 - 40) / drawing.CHAR_PIXELS
+    assert len(narrow) > 2 and all(len(line) <= per_line for line in narrow)
+    assert wide == [text]
+    assert " ".join(narrow) == text

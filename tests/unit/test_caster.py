@@ -380,3 +380,21 @@ def test_a_camera_inside_the_volume_renders_without_coverage():
     assert rc.blocks.coverage(cam) is None  # boxes reach behind the near plane
     assert np.array_equal(raycast(vol, PAPER_TF, cam, empty_space_skipping=False),
                           rc.render(cam))
+
+
+@pytest.mark.parametrize("preintegrated", [False, True])
+def test_a_range_of_subnormal_width_renders_as_one_value(preintegrated):
+    """A volume whose values differ by less than float32 can index (0 and 1e-45, found by
+    the property tests): the table scale overflowed to inf, 0 · inf gave NaN and the
+    caster indexed entry −2³¹. It now renders as the constant volume it practically is."""
+    from volplot.transfer import TransferFunction
+
+    tiny = np.zeros((2, 2, 2), np.float32)
+    tiny[0, 0, 0] = 1e-45
+    tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1, opacity="linear")
+    cam = Camera(position=(0, 0, 0), target=(0, 0, 2), up=(0, 1, 0), projection="PERSP",
+                 lens=10, resolution=(3, 3))
+    images = [raycast(volplot.Volume.from_array(a), tf, cam, workers=1,
+                      preintegrated=preintegrated) for a in (tiny, np.zeros_like(tiny))]
+    assert np.isfinite(images[0]).all()
+    np.testing.assert_array_equal(images[0], images[1])

@@ -11,6 +11,7 @@ import pytest
 
 from volplot.camera import Camera
 from volplot.colorspace import linear_to_srgb
+from volplot.errors import VolplotError
 from volplot.figure import layout, overlays
 from volplot.figure.layout import FigureError, Panel, compose, save
 
@@ -59,6 +60,71 @@ def test_a_scalebar_in_voxels_counts_them(length, text):
     fig, ax = image_axes(ORTHO)
     assert overlays.draw_scalebar(ax, ORTHO, "voxels", length=length)["text"].get_text() \
         == text
+
+
+def _overlapping(ax, mine):
+    """The texts of ``ax`` (other than ``mine``) whose boxes overlap one of ``mine``."""
+    boxes = [a.get_window_extent() for a in mine]
+    return [t.get_text() for t in ax.texts if t not in mine
+            and any(t.get_window_extent().overlaps(b) for b in boxes)]
+
+
+def test_a_scalebar_moves_to_a_free_corner():
+    fig, ax = image_axes(ORTHO)
+    taken = ax.text(195, 95, "a long axis name (mm)", ha="right", va="bottom", fontsize=7)
+    bar = overlays.draw_scalebar(ax, ORTHO, "mm", avoid=[taken])
+    assert bar["location"] == "lower left"
+    assert not _overlapping(ax, [bar["line"], bar["text"]])
+    assert len(ax.lines) == 1 and len(ax.texts) == 2  # the refused corner left nothing
+    with pytest.raises(VolplotError, match="upper left"):
+        overlays.draw_scalebar(ax, ORTHO, "mm", location="middle")
+
+
+@pytest.mark.parametrize("projection", ["PERSP", "ORTHO"])
+def test_a_figures_scalebar_keeps_off_the_axes_labels(projection):
+    """Small three-quarter panels with box axes: the axes' labels fill the lower corners,
+    and the scale bar goes where it covers none of them."""
+    from volplot.transfer import TransferFunction
+
+    bounds = ((-1, -1, -1), (1, 1, 1))
+    cams = Camera.frame_views(bounds, ["figure", "iso"], projection=projection, margin=0.14,
+                              resolution=(160, 160))
+    tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1)
+    panels = [Panel(np.zeros((160, 160, 4), np.float32), c, tf, bounds=bounds, units="mm")
+              for c in cams]
+    compose(panels, width="single", colorbar="shared", scalebar=True, axes=True)
+    for p in panels:
+        bar = p.overlays["scalebar"]
+        assert not _overlapping(bar["text"].axes, [bar["line"], bar["text"]]), bar["location"]
+
+
+@pytest.mark.parametrize("margin, inside", [(None, True), (0.14, False)])
+def test_box_axes_labels_stay_inside_small_panels(margin, inside):
+    """Three perspective views across one column: framed with layout.axes_margin, every
+    label of the box axes lies inside its own render (a fixed 14 % margin lets them run
+    into the neighbouring panel), and no two tick labels of an axis overlap."""
+    from volplot.transfer import TransferFunction
+
+    bounds = ((0, 0, 0), (64, 64, 64))
+    views = ["figure", "iso", (1, -1, 0.5)]
+    margin = layout.axes_margin("single", len(views)) if margin is None else margin
+    cams = Camera.frame_views(bounds, views, projection="PERSP", margin=margin,
+                              resolution=(128, 128))
+    tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1)
+    panels = [Panel(np.zeros((128, 128, 4), np.float32), c, tf, bounds=bounds, units="mm")
+              for c in cams]
+    fig = compose(panels, width="single", colorbar="shared", axes=True)
+    fig.draw_without_rendering()
+    spill = []
+    for ax in fig.axes[:3]:
+        frame = ax.get_window_extent()
+        boxes = [(t.get_text(), t.get_window_extent()) for t in ax.texts]
+        spill += [text for text, b in boxes if b.x0 < frame.x0 - 1 or b.x1 > frame.x1 + 1
+                  or b.y0 < frame.y0 - 1 or b.y1 > frame.y1 + 1]
+        if inside:
+            assert not [(a, b) for (a, ba), (b, bb) in zip(boxes, boxes[1:])
+                        if a[0].isdigit() and b[0].isdigit() and ba.overlaps(bb)]
+    assert (not spill) == inside, spill
 
 
 def test_scalebar_perspective_holds_at_the_target_depth():
