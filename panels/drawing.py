@@ -95,7 +95,7 @@ def transfer_function(layout, obj, context):
             col.prop(s, "linthresh")
         col.prop(s, "opacity")
         col.prop(s, "strength")
-        col.prop(s, "below")
+        col.prop(s, "below", text="Threshold")  # "Transparent Below" is cut in the sidebar
         if s.below == "value":
             col.prop(s, "below_value")
         elif s.below == "percentile":
