@@ -6,7 +6,7 @@ across).
 Only what the plot needs changes, and :func:`show` returns what it changed so the UI
 can say so. With ``exact_colors`` the scene's view transform becomes Standard, so the
 views show the colormap's own colours (AgX and Filmic tone-map them: a washed-out plot);
-the UI asks first (the import dialog's "Exact colours"). volplot's renders and figures
+the UI asks first (the import dialog's "Exact Colors"). volplot's renders and figures
 use Standard whatever the scene says (volplot.scene_state).
 """
 

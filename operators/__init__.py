@@ -30,7 +30,7 @@ class VolplotSceneSettings(bpy.types.PropertyGroup):
                                 description="Percentile of the data below which the volume "
                                             "is transparent (0: none)")
     view: EnumProperty(name="View", items=tuning.VIEW_ITEMS, default="figure",
-                       description="Where the camera looks from")
+                       description=tuning.VIEW_TIP)
 
 
 CLASSES = (*settings.CLASSES, VolplotSceneSettings, *importing.CLASSES, *tuning.CLASSES,

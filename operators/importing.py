@@ -68,7 +68,7 @@ class VOLPLOT_OT_import_volume(bpy.types.Operator, ImportHelper, BackgroundTask)
     downsample: IntProperty(name="Downsample", default=1, min=1, max=16,
                             description="Keep every n-th voxel per axis (a quick preview)")
     exact_colors: BoolProperty(name=EXACT_COLORS[0], description=EXACT_COLORS[1],
-                                default=True)
+                               default=True)
 
     def draw(self, context):
         col = self.layout.column()
@@ -156,7 +156,7 @@ class VOLPLOT_OT_add_expression(bpy.types.Operator):
     bl_label = "Plot Expression"
     bl_options = {"REGISTER", "UNDO"}
     exact_colors: BoolProperty(name=EXACT_COLORS[0], description=EXACT_COLORS[1],
-                                default=True)
+                               default=True)
 
     def execute(self, context):
         s = context.scene.volplot

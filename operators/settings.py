@@ -47,6 +47,7 @@ BACKGROUND_VALUES = {"black": (0.0, 0.0, 0.0), "white": (1.0, 1.0, 1.0),
                      "transparent": "transparent"}
 
 #: Tooltips shared by the settings and the operators that take the same choices.
+CT_TIP = "A CT transfer function (Hounsfield units)"
 CMAP_TIP = "Any colormap name (matplotlib, cmocean, colorcet, …)"
 OPACITY_TIP = "The opacity curve over the value range"
 
@@ -191,33 +192,33 @@ class VolplotLabelClass(bpy.types.PropertyGroup):
                                max=1.0, default=(1.0, 1.0, 1.0), update=_changed,
                                description="The class's color")
     visible: BoolProperty(name="Visible", default=True, update=_changed,
-                          description="Show this class (hidden classes are transparent)")
+                         description="Show this class (hidden classes are transparent)")
 
 
 class VolplotClipPlane(bpy.types.PropertyGroup):
     """A clip plane: an empty whose +Z points to the side kept."""
 
     empty: PointerProperty(name="Empty", type=bpy.types.Object, update=_changed,
-                            description="The empty whose +Z arrow points to the side kept")
+                           description="The empty whose +Z arrow points to the side kept")
 
 
 class VolplotObjectSettings(bpy.types.PropertyGroup):
     """What the volplot panels edit for one volume."""
 
     source: EnumProperty(name="Source", items=_SOURCES, default="colormap", update=_changed,
-                          description="Where the transfer function comes from")
+                         description="Where the transfer function comes from")
     cmap: StringProperty(name="Colormap", default="viridis", search=cmap_search,
                          update=_tf_changed, description=CMAP_TIP)
     cmap_pick: EnumProperty(name="Colormaps", items=_cmap_swatches, update=_cmap_picked,
                             description="Pick a colormap by its swatch")
     reverse: BoolProperty(name="Reverse", update=_tf_changed,
-                           description="Run the colormap from top to bottom")
+                          description="Run the colormap from top to bottom")
     vmin: FloatProperty(name="Min", update=_tf_changed, precision=4,
                         description="The value at the colormap's bottom")
     vmax: FloatProperty(name="Max", default=1.0, update=_tf_changed, precision=4,
                         description="The value at the colormap's top")
     scale: EnumProperty(name="Scale", items=_SCALES, default="linear", update=_tf_changed,
-                         description="How values map onto the colormap")
+                        description="How values map onto the colormap")
     linthresh: FloatProperty(name="Linear Below", default=1.0, min=1e-12, update=_tf_changed,
                              description="symlog: linear within ±this value")
     opacity: EnumProperty(name="Opacity", items=OPACITY_ITEMS, default="default",
@@ -238,7 +239,7 @@ class VolplotObjectSettings(bpy.types.PropertyGroup):
                                  description="Depth over which an opacity α leaves 1 − α "
                                              "of the light (smaller: more opaque)")
     preset: EnumProperty(name="CT Preset", items=CT_ITEMS, default="ct_bone", update=_changed,
-                          description="A CT transfer function (Hounsfield units)")
+                         description=CT_TIP)
     classes: CollectionProperty(type=VolplotLabelClass)
     active_class: IntProperty(name="Active Class", description="The class selected in the list")
     label_alpha: FloatProperty(name="Class Opacity", default=1.0, min=0.0, max=1.0,
@@ -254,7 +255,7 @@ class VolplotObjectSettings(bpy.types.PropertyGroup):
                                   description="Box end, as a fraction of the grid per axis")
     clip_planes: CollectionProperty(type=VolplotClipPlane)
     mode: EnumProperty(name="Shading", items=_MODES, default="emission", update=_changed,
-                        description="How the volume is shaded")
+                       description="How the volume is shaded")
     background: EnumProperty(name="Background", items=_BACKGROUNDS, default="black",
                              description="Background of Check and Export Figure renders")
     error: StringProperty(name="Error", options={"SKIP_SAVE"},

@@ -15,6 +15,8 @@ from .common import active_plot, guarded, redraw
 VIEW_ITEMS = [("figure", "Figure", "A three-quarter view from slightly above"),
               ("iso", "Iso", "From the (1, 1, 1) direction"),
               *((v, v, f"Look from {v}") for v in ("+x", "-x", "+y", "-y", "+z", "-z"))]
+#: The tooltip of every view choice.
+VIEW_TIP = "Where the camera looks from"
 _PRESETS = [(p, p.capitalize(), f"The '{p}' render preset") for p in
             ("check", "preview", "publication", "unbiased")]
 
@@ -59,7 +61,7 @@ class VOLPLOT_OT_ct_preset(_OnPlot, bpy.types.Operator):
     bl_idname = "volplot.ct_preset"
     bl_label = "CT Preset"
     preset: EnumProperty(name="Preset", items=settings.CT_ITEMS,
-                         description="A CT transfer function (Hounsfield units)")
+                         description=settings.CT_TIP)
 
     def execute(self, context):
         obj = active_plot(context)
@@ -190,7 +192,7 @@ class VOLPLOT_OT_frame_camera(_OnPlot, bpy.types.Operator):
     bl_idname = "volplot.frame_camera"
     bl_label = "Frame Camera"
     view: EnumProperty(name="View", items=VIEW_ITEMS, default="figure",
-                       description="Where the camera looks from")
+                       description=VIEW_TIP)
 
     def execute(self, context):
         obj = active_plot(context)

@@ -33,6 +33,8 @@ WIDTHS_MM = {"single": 89.0, "one-and-half": 120.0, "double": 183.0}
 #: A vertical colorbar's width, and the shortest one beside the panels (inches); a shorter
 #: one goes under them, across.
 BAR_WIDTH = 0.16
+#: The column (inches) a shared colorbar beside the panels takes, its ticks and label included.
+BAR_COLUMN = 0.78
 MIN_BAR_LENGTH = 0.9
 #: The smallest text a figure draws (points): journals ask for 5–7 pt (Nature: 5 pt at least).
 MIN_FONT_PT = 5.0
@@ -79,7 +81,7 @@ def axes_margin(width, views: int, columns: int | None = None) -> float:
     that leaves room inside each render for its box axes' labels, in a figure ``width``
     wide with ``views`` panels in ``columns`` (default: one row) beside a colorbar."""
     cols = columns or views
-    panel = max((width_inches(width) - 0.78) / cols, 0.3)
+    panel = max((width_inches(width) - BAR_COLUMN) / cols, 0.3)
     return max(0.14, AXES_LABEL_ROOM_PT / 72 / panel)
 
 
@@ -151,7 +153,7 @@ def compose(panels, *, columns: int | None = None, width="single", colorbar="sha
     fw = width_inches(width)
     pt = 1 / 72
     margin, gap = 3 * pt, 4 * pt
-    bar_col = 0.78 if colorbar == "shared" else 0.0
+    bar_col = BAR_COLUMN if colorbar == "shared" else 0.0
     legend = colorbar == "shared" and class_values(panels[0].tf) is not None
     if legend:  # as wide as its names
         bar_col = max(bar_col, 0.19 + _legend_width(panels[0], font_size - 1))

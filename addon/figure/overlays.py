@@ -337,11 +337,12 @@ def draw_frame_axes(ax, camera, units: str = "", labels=("x", "y", "z"), nticks:
         ends = [centre[axis] + sign * step * (p - c_px) / ppu for p in (-0.5, size - 0.5)]
         lo, hi = min(ends), max(ends)
         room = 72 * axes_inches(ax)[0 if key == "x" else 1]
-        each = (lambda values: fontsize * (0.62 * _widest(values) + 0.9)) if key == "x" \
-            else (lambda values: fontsize * 1.6)
-        values = fitting_ticks(lo, hi, nticks,
-                               lambda values, each=each, room=room: len(values) * each(values)
-                               <= room)
+
+        def fits(values, across=key == "x", room=room):  # side by side within the panel
+            each = fontsize * (0.62 * _widest(values) + 0.9) if across else fontsize * 1.6
+            return len(values) * each <= room
+
+        values = fitting_ticks(lo, hi, nticks, fits)
         pixels = [c_px + sign * step * (v - centre[axis]) * ppu for v in values]
         name = f"{labels[axis]} ({units})" if units else labels[axis]
         if sign < 0:  # values fall to the right (x) or upwards (y)
