@@ -11,6 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from .check_step import TOLERANCE, budgets
 from .errors import VolplotError
 
 PAPER_FUNCTION = "x**2 + y**2 + z**2 - x**4 - y**4 - z**4"
@@ -63,6 +64,8 @@ def check(args) -> int:
     checked as saved. Exit status 1 when the RMSE exceeds ``--tolerance``."""
     import bpy
 
+    budgets(args.tolerance)  # a bad tolerance fails before anything renders
+
     from .metrics import save_comparison
     from .plotting import Plot, plot
 
@@ -80,7 +83,7 @@ def check(args) -> int:
     worst = 0.0
     step = f"step {args.step:g} voxel" if args.step is not None else "steps chosen by pilot renders"
     for p in plots:
-        c, cycles, reference = p.check_images(step_voxels=args.step)
+        c, cycles, reference = p.check_images(step_voxels=args.step, tolerance=args.tolerance)
         print(f"{p.object.name}: Cycles 'check' preset against the reference caster "
               f"({step})\n{c}")
         if args.save:
@@ -108,6 +111,7 @@ def render(args) -> int:
 
     from .quiet import quiet
 
+    budgets(args.tolerance)  # a bad tolerance fails before anything renders
     with warnings.catch_warnings(record=True) as caught, quiet():
         warnings.simplefilter("always")
         result = _remake(args) if args.from_ else _first_render(args)
@@ -129,7 +133,8 @@ def _first_render(args):
     if not args.out:
         raise VolplotError("give the output file with -o OUT.{png,tif,exr,pdf,svg}")
     volume, recipe = _job(args, Path(args.out))
-    return render_job.run(recipe, args.out, volume=volume, check=args.check)
+    return render_job.run(recipe, args.out, volume=volume, check=args.check,
+                          tolerance=args.tolerance)
 
 
 def _job(args, out: Path, volume=None):
@@ -286,7 +291,8 @@ def _remake(args):
         if sidecar.name.endswith(".json") else sidecar
     out = Path(args.out) if args.out else default
     volume = render_job.load_input(recipe, sidecar.parent, args.allow_changed_input)
-    return render_job.run(recipe, out, volume=volume, check=args.check)
+    return render_job.run(recipe, out, volume=volume, check=args.check,
+                          tolerance=args.tolerance)
 
 
 def _transfer_function(args, volume):
@@ -415,7 +421,9 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--step", type=float, default=None,
                    help="caster step in voxels (default: the coarsest of ½, ¼, ⅛ within the "
                         "error budget, from pilot renders)")
-    c.add_argument("--tolerance", type=float, default=1e-3, help="largest RMSE that passes")
+    c.add_argument("--tolerance", type=float, default=TOLERANCE,
+                   help="largest RMSE that passes (the check's own steps are chosen to add at "
+                        "most a quarter of it)")
     c.add_argument("--save", metavar="DIR", help="write both images and their difference")
     c.set_defaults(run=check)
     i = sub.add_parser("info", help="print what a volume file holds (any format volplot "
@@ -462,7 +470,8 @@ def _render_parser(sub) -> None:
     _job_arguments(r)
     r.add_argument("--check", action="store_true",
                    help="also compare Cycles with the reference caster; exit 1 past --tolerance")
-    r.add_argument("--tolerance", type=float, default=1e-3, help="largest RMSE that passes")
+    r.add_argument("--tolerance", type=float, default=TOLERANCE,
+                   help="largest RMSE that passes")
     r.set_defaults(run=render)
     a = sub.add_parser("animate", help="a turntable, camera path or time series as numbered "
                        "frames (each with its sidecar) and a GIF or MP4",

@@ -19,8 +19,9 @@ import bpy
 import numpy as np
 from mathutils import Vector
 
-from . import compat, label_maps
+from . import check_step, compat, label_maps
 from .camera import Camera
+from .check_step import TOLERANCE, budgets
 from .cycles import RenderResult, render
 from .errors import SceneError, VolumeError
 from .framing import frame as frame_view
@@ -207,11 +208,13 @@ class Plot:
         return self.reference_job(background, filtered, filter_samples, camera, **options)()
 
     def reference_job(self, background=(0.0, 0.0, 0.0), filtered: bool = False,
-                      filter_samples=5, camera=None, auto_step: bool = False, **options):
+                      filter_samples=5, camera=None, auto_step: bool = False,
+                      tolerance: float = TOLERANCE, **options):
         """:meth:`reference` as a function of no arguments that uses no Blender data, so
         it may run in a thread (the UI's Check does so to keep Blender responsive).
         ``auto_step`` marches the coarsest of check_step.REFERENCE_STEPS whose error, from
-        two small pilot renders, is within its budget (``step`` is then ignored)."""
+        two small pilot renders, is within its budget for a check judged by ``tolerance``
+        (``step`` is then ignored)."""
         from .caster import Raycaster
         from .pixel_filter import filter_offsets
 
@@ -224,11 +227,12 @@ class Plot:
             c = self.scene.cycles
             offsets = filter_offsets(c.pixel_filter_type, c.filter_width, filter_samples)
         volume, planes, box = self.volume, self.clip_planes, self.clip_box
+        budget = budgets(tolerance)[1]
 
         def job() -> np.ndarray:
             image = None
             with Raycaster(volume, tf, clip_planes=planes, clip_box=box, **setup) as base, \
-                    (base.with_step(_reference_step(base, volume, camera, background, options))
+                    (base.with_step(_reference_step(base, camera, background, budget, options))
                      if auto_step else nullcontext(base)) as caster:
                 for dx, dy, weight in offsets:
                     part = caster.render(camera.subpixel(dx, dy), background=background,
@@ -238,31 +242,32 @@ class Plot:
 
         return job
 
-    def check(self, background=(0.0, 0.0, 0.0), step_voxels: float | None = None, **options):
+    def check(self, background=(0.0, 0.0, 0.0), step_voxels: float | None = None,
+              tolerance: float = TOLERANCE, **options):
         """Render the ``check`` preset and the reference caster (``step_voxels`` steps, by
-        default chosen by pilot renders within an error budget, volplot.check_step; no early
-        termination unless given); return their comparison (RGB, plus alpha when the
-        background is transparent)."""
-        return self.check_images(background, step_voxels, **options)[0]
+        default chosen by pilot renders within error budgets that are shares of
+        ``tolerance``, volplot.check_step; no early termination unless given); return their
+        comparison (RGB, plus alpha when the background is transparent)."""
+        return self.check_images(background, step_voxels, tolerance=tolerance, **options)[0]
 
     def check_images(self, background=(0.0, 0.0, 0.0), step_voxels: float | None = None,
-                     max_side: int | None = None, **options):
+                     max_side: int | None = None, tolerance: float = TOLERANCE, **options):
         """(comparison, Cycles image, reference image) of :meth:`check`; ``max_side``
         scales both images down to that longest side."""
-        cycles, camera = self.check_render(background, max_side)
+        cycles, camera = self.check_render(background, max_side, tolerance=tolerance)
         auto = step_voxels is None and "step" not in options
         reference = self.reference_job(background, camera=camera, auto_step=auto,
-                                       **self.check_options(
+                                       tolerance=tolerance, **self.check_options(
                                            CHECK_STEP if step_voxels is None else step_voxels,
                                            options))()
         return compare_check(cycles, reference, background), cycles, reference
 
     def check_render(self, background=(0.0, 0.0, 0.0), max_side: int | None = None,
-                     step_rate: float | None = None):
+                     step_rate: float | None = None, tolerance: float = TOLERANCE):
         """The Cycles half of a check: (image, the camera the reference must use), of this
         plot alone (the scene's other objects are hidden for it). Its step rate is the
-        coarsest whose error, measured on two small pilot renders, stays within
-        volplot.check_step's budget (or ``step_rate``)."""
+        coarsest whose error, measured on two small pilot renders, stays within Cycles'
+        budget for a check judged by ``tolerance`` (volplot.check_step), or ``step_rate``."""
         if self.mode != "emission":
             raise SceneError(
                 f"{self.object.name!r} is a mode={self.mode!r} plot (light scattered by the "
@@ -275,21 +280,21 @@ class Plot:
             s = max_side / max(w, h)
             camera = replace(camera, resolution=(max(1, round(w * s)), max(1, round(h * s))))
         with shown_alone(self.object):
-            rate = step_rate or self.check_step_rate(background, camera.resolution)
+            rate = step_rate or self.check_step_rate(background, camera.resolution, tolerance)
             image = self.render("check", background=background,
                                 resolution=tuple(camera.resolution), step_rate=rate).rgba
         return image, camera
 
-    def check_step_rate(self, background=(0.0, 0.0, 0.0), resolution=None) -> float:
+    def check_step_rate(self, background=(0.0, 0.0, 0.0), resolution=None,
+                        tolerance: float = TOLERANCE) -> float:
         """The step rate of this plot's check render (volplot.check_step): two pilot renders
         of the plot alone at step rates 1 and ½, at most 64 pixels on a side."""
-        from . import check_step
-
+        budget = budgets(tolerance)[0]
         small = check_step.pilot_resolution(resolution or read_camera(self.scene).resolution)
         with shown_alone(self.object):
             coarse, fine = [self.render("check", background=background, resolution=small,
                                         step_rate=r).rgba for r in (1.0, 0.5)]
-        return check_step.choose(check_step.predicted_errors(coarse, fine))
+        return check_step.choose(check_step.predicted_errors(coarse, fine), budget)
 
     def check_options(self, step_voxels: float = CHECK_STEP, options=None) -> dict:
         """The reference caster's options of a check: ``step_voxels`` steps, no early
@@ -300,18 +305,17 @@ class Plot:
         return options
 
 
-def _reference_step(caster, volume, camera, background, options) -> float:
+def _reference_step(caster, camera, background, budget, options) -> float:
     """The reference caster's step for a check (volplot.check_step): pilot renders at ½ and
     ¼ voxel, at most 64 pixels on a side, in this process."""
-    from . import check_step
-
-    voxel = min(volume.spacing)
+    voxel = float(caster.spacing.min())
     small = replace(camera, resolution=check_step.pilot_resolution(camera.resolution))
     coarse, fine = (caster.with_step(s * voxel).render(small, background=background, workers=1,
                                                         **options)
                     for s in check_step.REFERENCE_STEPS[:2])
-    errors = check_step.predicted_errors(coarse, fine, check_step.REFERENCE_STEPS)
-    return check_step.choose(errors, check_step.REFERENCE_BUDGET) * voxel
+    errors = check_step.predicted_errors(coarse, fine, check_step.REFERENCE_STEPS[0],
+                                         check_step.REFERENCE_STEPS)
+    return check_step.choose(errors, budget) * voxel
 
 
 def compare_check(cycles, reference, background):

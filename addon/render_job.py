@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from . import provenance
+from .check_step import TOLERANCE
 from .errors import VolplotError
 
 #: Figure options a recipe records (the keys of ``Recipe.figure``) and their defaults.
@@ -62,14 +63,15 @@ SCRATCH_NAME = "volplot job"
 
 
 def run(recipe: provenance.Recipe, output, volume=None, check: bool = False,
-        sidecar_folder=None, volumes=None) -> JobResult:
+        sidecar_folder=None, volumes=None, tolerance: float = TOLERANCE) -> JobResult:
     """Make ``output`` from ``recipe`` (``volume``: the input already read, else it is read
     from the recipe's input, found from ``sidecar_folder``, default the output's folder).
 
     Panels: ``recipe.figure["panels"]`` (camera dicts) gives one panel per camera of the
     same plot; ``recipe.figure["panel_recipes"]`` (recipe dicts) adds panels of other
     inputs or transfer functions, each plotted in its own scratch scene (``volumes``: their
-    volumes already read, in order).
+    volumes already read, in order). ``check`` compares the first panel with the reference
+    caster, its steps chosen for ``tolerance`` (volplot.check_step).
     """
     output = Path(output)
     folder = sidecar_folder or output.parent
@@ -85,7 +87,7 @@ def run(recipe: provenance.Recipe, output, volume=None, check: bool = False,
     for k, (r, vol) in enumerate(sources):
         vol = vol if vol is not None else load_input(r, folder)
         part, time, checked = _render_panels(r, vol, output, figure, bare=not _as_figure(
-            output, figure, recipe, extra), check=check and k == 0)
+            output, figure, recipe, extra), check=check and k == 0, tolerance=tolerance)
         panels += part
         seconds += time
         comparison = comparison or checked
@@ -124,7 +126,8 @@ def panel_camera(camera, image, bounds):
     return replace(camera, **changes) if changes else camera
 
 
-def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check: bool):
+def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check: bool,
+                   tolerance: float):
     """Render one recipe's panels (its camera, or the cameras of ``figure["panels"]`` for
     the first recipe) in a scratch scene; returns ([Panel], seconds, comparison)."""
     from .camera import Camera
@@ -163,7 +166,7 @@ def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check
                                 value_range=volume.value_range, names=names,
                                 title=titles[k] if k < len(titles) else ""))
         if check:
-            comparison = p.check()
+            comparison = p.check(tolerance=tolerance)
     return panels, seconds, comparison
 
 

@@ -23,7 +23,6 @@ from bench_raycast import paper_tf, paper_volume  # the same folder
 from volplot.caster import raycast
 from volplot.metrics import compare
 from volplot.plotting import plot
-from volplot.render_settings import PRESETS
 from volplot.vtk_peer import VTKPeer
 
 
@@ -66,9 +65,9 @@ def main(argv=None) -> None:
             name = label.split()[0].rstrip(",")
             full.object.hide_render = which is not full
             p.object.hide_render = which is not p
-            result = min((which.render(name, resolution=PRESETS[name].resolution or res,
-                                       **changes) for _ in range(1 if name == "publication"
-                                                                 else 2)),
+            # at the plot's resolution, which preview scales down to its own max_side
+            result = min((which.render(name, **changes)
+                          for _ in range(1 if name == "publication" else 2)),
                          key=lambda r: r.seconds)
             ref = reference
             if result.rgba.shape[:2] != reference.shape[:2]:

@@ -9,6 +9,7 @@ import numpy as np
 
 from .. import addon as volplot
 from ..addon.check_image import GAIN, side_by_side
+from ..addon.check_step import TOLERANCE
 from ..addon.plotting import compare_check
 from .common import active_plot, guarded
 from .settings import BACKGROUND_VALUES
@@ -18,8 +19,6 @@ from .tasks import BackgroundTask
 CHECK_SIDE = 256
 #: Custom property of the volume holding its last check's numbers (JSON).
 CHECK_KEY = "volplot_check"
-#: The RMSE a check passes within (the CLI's --tolerance default, docs/rendering.md).
-CHECK_TOLERANCE = 1e-3
 
 
 class VOLPLOT_OT_check_render(bpy.types.Operator, BackgroundTask):
@@ -45,7 +44,7 @@ class VOLPLOT_OT_check_render(bpy.types.Operator, BackgroundTask):
         def prepare():
             plot = volplot.Plot.from_object(obj, context.scene)
             cycles, camera = plot.check_render(background, self.max_side)
-            return cycles, plot.reference_job(background, camera=camera,
+            return cycles, plot.reference_job(background, camera=camera, auto_step=True,
                                               **plot.check_options())
 
         prepared = guarded(self, prepare)
@@ -65,10 +64,10 @@ class VOLPLOT_OT_check_render(bpy.types.Operator, BackgroundTask):
         obj[CHECK_KEY] = json.dumps(numbers)
         image = _image(f"volplot check: {obj.name}", side_by_side(cycles, reference))
         _show_later(context, image.name)
-        passed = c.rmse <= CHECK_TOLERANCE
+        passed = c.rmse <= TOLERANCE
         verdict = ("Check passed: Cycles matches the reference caster" if passed else
                    f"Check failed: Cycles is further from the reference caster than "
-                   f"{CHECK_TOLERANCE:g} RMSE")
+                   f"{TOLERANCE:g} RMSE")
         self.report({"INFO" if passed else "WARNING"},
                     f"{verdict} (RMSE {c.rmse:.2e}, PSNR {c.psnr:.1f} dB, max error "
                     f"{c.max_abs:.2e}; image {image.name!r}: Cycles | reference | "

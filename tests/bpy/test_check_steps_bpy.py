@@ -14,14 +14,17 @@ def test_smooth_scene_is_checked_at_a_coarse_step_and_a_sharp_one_at_a_fine_one(
     p = volplot.plot(smooth, cmap=TransferFunction.from_colormap(
         "inferno", vmin=0, vmax=1, opacity=("linear", {"high": 0.6}), unit_distance=0.3),
         view="iso", resolution=(64, 64), fit="grid", empty=True)
-    assert p.check_step_rate() == 1.0  # measured: 1.3e-5 at step rate 1
+    # measured: 1.3e-5 at step rate 1, so 5e-5 predicted at 2, within 2.5e-4 (¼ of 1e-3)
+    assert p.check_step_rate() == 2.0
     assert p.check().rmse < 1e-4
+    # judged by a tolerance ten times tighter, the same check marches finer
+    assert p.check_step_rate(tolerance=1e-4) == 1.0
     a = np.zeros((32, 32, 32), np.float32)
     a[:, :, 10:22] = 1.0  # a slab: a one-voxel fall-off on its faces
     q = volplot.plot(volplot.Volume.from_array(a, spacing=(0.05,) * 3, origin=(-0.775,) * 3),
                      cmap=TransferFunction.from_colormap("gray", vmin=0, vmax=1, unit_distance=0.1,
                                                          opacity=("linear", {"high": 0.3})),
                      view="iso", resolution=(64, 64), fit="grid", empty=True)
-    # measured: 5e-3 at step rate 1, 3.7e-4 at ¼: none within the 3e-5 budget, so the finest
+    # measured: 5e-3 at step rate 1, 3.7e-4 at ¼: none within the 2.5e-4 budget, so the finest
     assert q.check_step_rate() == 0.125
     assert q.check().rmse < 1e-3

@@ -50,6 +50,16 @@ def test_check_an_expression_prints_the_comparison(tmp_path):
     assert "FAILED" in proc.stderr and "exceeds --tolerance 1e-12" in proc.stderr
 
 
+@pytest.mark.parametrize("command", ["check", "render"])
+def test_a_tolerance_that_is_not_positive_is_refused_before_rendering(tmp_path, command):
+    output = ["--save", str(tmp_path)] if command == "check" else \
+        ["--check", "-o", str(tmp_path / "r.png")]
+    proc = run(command, "exp(-8*(x*x + y*y + z*z))", *output, "--tolerance", "0")
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert "tolerance=0.0: give the largest RMSE that passes" in proc.stderr
+    assert not list(tmp_path.iterdir())  # nothing rendered, nothing written
+
+
 def test_the_command_line_gives_the_default_look_of_plot(tmp_path):
     expression = "exp(-4*(x*x + y*y + z*z))"
     out = tmp_path / "r.png"

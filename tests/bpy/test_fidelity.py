@@ -154,9 +154,10 @@ def test_opaque_background_is_kept_inside_the_grid(empty_scene):
 def test_check_reports_agreement(empty_scene):
     volume, tf, _ = gaussian()
     p = plot(volume, cmap=tf, projection="ORTHO", resolution=(32, 32))
-    c = p.check(background=(0.1, 0.1, 0.1), step=FINE * min(volume.spacing))
+    fine = {"step": FINE * min(volume.spacing), "tolerance": 1e-4}
+    c = p.check(background=(0.1, 0.1, 0.1), **fine)
     assert c.rmse < 1e-4 and "RMSE" in str(c).upper()
-    t = p.check(background="transparent", step=FINE * min(volume.spacing))
+    t = p.check(background="transparent", **fine)
     assert t.rmse < 1e-4 and len(t.rmse_per_channel) == 4
 
 
@@ -212,5 +213,5 @@ def test_a_clip_box_through_a_dense_medium_checks_within_the_bound(empty_scene):
     box = (tuple(lo), (lo[0] + 0.5 * (hi[0] - lo[0]), hi[1], hi[2]))
     p = volplot.plot(vol, cmap="magma", opacity="linear", opacity_from=0.2, unit_distance=1.0,
                      resolution=(96, 64), clip_box=box)
-    c = p.check()
+    c = p.check(tolerance=1e-4)  # steps as fine as a check judged at 1e-4 needs
     assert c.rmse <= 2e-4, str(c)

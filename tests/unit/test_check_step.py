@@ -17,14 +17,29 @@ def test_errors_scale_as_the_square_of_the_step():
     coarse = np.zeros((4, 4, 4))
     fine = coarse + 3e-5  # the pilots differ by 3e-5: E(1) = 4e-5, E(½) = 1e-5, E(¼) = 2.5e-6
     errors = check_step.predicted_errors(coarse, fine)
-    assert errors == pytest.approx({1.0: 4e-5, 0.5: 1e-5, 0.25: 2.5e-6, 0.125: 6.25e-7})
-    assert check_step.choose(errors) == 0.5  # the budget is 3e-5
-    assert check_step.choose({1.0: 1.0, 0.5: 0.5, 0.25: 0.1}) == 0.25  # the finest if none
-    ref = check_step.predicted_errors(coarse, coarse + 6e-5, check_step.REFERENCE_STEPS)
-    assert ref[0.25] == pytest.approx(2e-5)  # E(½) = 8e-5, over the 1e-5 budget at ¼ too
-    assert check_step.choose(ref, check_step.REFERENCE_BUDGET) == 0.125
+    assert errors == pytest.approx({2.0: 1.6e-4, 1.0: 4e-5, 0.5: 1e-5, 0.25: 2.5e-6,
+                                    0.125: 6.25e-7})
+    assert check_step.choose(errors, 3e-5) == 0.5
+    assert check_step.choose(errors, 2e-4) == 2.0
+    assert check_step.choose({1.0: 1.0, 0.5: 0.5, 0.25: 0.1}, 1e-3) == 0.25  # the finest if none
+    ref = check_step.predicted_errors(coarse, coarse + 6e-5, 0.5, check_step.REFERENCE_STEPS)
+    assert ref[0.25] == pytest.approx(2e-5)  # E(½) = 8e-5, over a 1e-5 budget at ¼ too
+    assert check_step.choose(ref, 1e-5) == 0.125
     assert check_step.pilot_resolution((512, 256)) == (64, 32)
     assert check_step.pilot_resolution((40, 30)) == (40, 30)
+
+
+def test_the_budgets_are_shares_of_the_tolerance():
+    cycles, reference = check_step.budgets(4e-4)
+    assert (cycles, reference) == pytest.approx((1e-4, 4e-5))
+    # the check's own error moves the line a real difference fails at by under 4 %
+    assert np.sqrt(1 - (cycles**2 + reference**2) / 4e-4**2) > 0.96
+
+
+@pytest.mark.parametrize("bad", [0, -1e-3, float("nan"), float("inf"), "1e-3", True])
+def test_a_tolerance_that_is_not_a_positive_number_is_refused(bad):
+    with pytest.raises(VolplotError, match=r"tolerance=.*give the largest RMSE that passes"):
+        check_step.budgets(bad)
 
 
 def test_a_caster_with_another_step_renders_as_a_new_one():
