@@ -1,17 +1,19 @@
 """The step of a check render, from an error budget measured on the scene itself.
 
 Cycles' ray marching takes one jittered sample per step; its error against the integral
-grows as the square of the step (measured on the fidelity scenes, tests/bpy/test_fidelity.py:
-×4 per halving at step rates 2 → 1 → ½, ×3 at ½ → ¼). Sharp scenes need ¼ voxel (a slab's
-one-voxel fall-off: RMSE 5e-3 at step rate 1), smooth ones do not (a Gaussian: 1.3e-5).
-So a check first renders the scene small (``PILOT_SIDE`` pixels) at step rates 1 and ½; the
-two differ by about ¾ of the error at rate 1, which then scales as rate². The check uses
-the coarsest of ``RATES`` whose predicted error is within its budget; ⅛ when none is (an
-opaque surface: there the error falls only in proportion to the step).
+falls as a power p of the step: p = 2 on smooth data (measured on the fidelity scenes,
+tests/bpy/test_fidelity.py: ×4 per halving at step rates 2 → 1 → ½, ×3 at ½ → ¼), nearer 1
+where the transfer function makes a surface opaque within a voxel. Sharp scenes need ¼ voxel
+or finer (a slab's one-voxel fall-off: RMSE 5e-3 at step rate 1), smooth ones do not (a
+Gaussian: 1.3e-5). So a check first renders the scene small (``PILOT_SIDE`` pixels) at step
+rates 1 and ½. Two images a halving apart differ by (1 − 2^−p) of the coarser one's error,
+so with p = 2 these pilots predict the error at every rate. When that prediction asks for a
+step finer than the pilots, a third pilot at ¼ measures p (from the ratio of the two
+differences, held to [1, 2]) before the step is chosen: the coarsest of ``RATES`` whose
+predicted error is within the budget, or the finest when none is.
 
-The reference caster, the judge, gets the same treatment with a tighter budget: pilots at
-½ and ¼ voxel predict its midpoint-rule error (also ∝ step²), and it marches the coarsest
-of ``REFERENCE_STEPS`` within its budget.
+The reference caster, the judge, gets the same treatment with pilots at ½, ¼ (and ⅛) voxel
+for its midpoint-rule error, marching the coarsest of ``REFERENCE_STEPS`` within its budget.
 
 The budgets are shares of the tolerance the check is judged by (:func:`budgets`). A real
 difference between Cycles and the integral and the check's own step errors add in
@@ -28,13 +30,13 @@ from .errors import RenderError
 #: The largest RMSE (linear units) that passes a check: `volplot check --tolerance`'s
 #: default and the verdict of the panel's Check.
 TOLERANCE = 1e-3
-#: Step rates a check may use (voxels per step), coarsest first; the finest is for surfaces
-#: the transfer function makes opaque, where the error falls only as the step.
-RATES = (2.0, 1.0, 0.5, 0.25, 0.125)
+#: Step rates a check may use (voxels per step), coarsest first; the finest are for surfaces
+#: the transfer function makes opaque, where the error falls only about as the step.
+RATES = (2.0, 1.0, 0.5, 0.25, 0.125, 0.0625)
 #: Shares of the tolerance that the steps of Cycles and of the reference caster may add.
 CYCLES_SHARE, REFERENCE_SHARE = 0.25, 0.1
 #: Reference caster steps a check may use (voxels), coarsest first.
-REFERENCE_STEPS = (0.5, 0.25, 0.125)
+REFERENCE_STEPS = (0.5, 0.25, 0.125, 0.0625)
 #: Longest side of the pilot renders, in pixels.
 PILOT_SIDE = 64
 
@@ -52,14 +54,28 @@ def budgets(tolerance: float = TOLERANCE) -> tuple[float, float]:
     return CYCLES_SHARE * tolerance, REFERENCE_SHARE * tolerance
 
 
-def predicted_errors(coarse: np.ndarray, fine: np.ndarray, pilot: float = 1.0,
-                     steps=RATES) -> dict[float, float]:
-    """Predicted RMSE at each of ``steps`` from pilot images at step ``pilot`` and half of
-    it: the error at ``pilot`` is 4/3 of their difference (halving the step quarters it),
-    and E(s) = E(pilot)·(s/pilot)²."""
-    d = float(np.sqrt(np.mean((coarse[..., :3] - fine[..., :3]) ** 2)))
-    e0 = d * 4.0 / 3.0
-    return {s: e0 * (s / pilot) ** 2 for s in steps}
+def predicted_errors(pilots, pilot: float = 1.0, steps=RATES) -> dict[float, float]:
+    """Predicted RMSE at each of ``steps`` from two or three pilot images at steps ``pilot``,
+    ``pilot``/2 (and ``pilot``/4): with the error ∝ step^p, neighbouring pilots differ by
+    (1 − 2^−p) of the coarser one's error; p is 2 unless a third pilot measures it."""
+    diffs = [float(np.sqrt(np.mean((a[..., :3] - b[..., :3]) ** 2)))
+             for a, b in zip(pilots, pilots[1:])]
+    order = 2.0
+    if len(diffs) > 1 and diffs[-1] > 0:
+        order = float(np.clip(np.log2(max(diffs[-2] / diffs[-1], 1.0)), 1.0, 2.0))
+    last = pilot / 2 ** (len(diffs) - 1)  # the coarser step of the last pair
+    error = diffs[-1] / (1 - 2.0 ** -order)
+    return {s: error * (s / last) ** order for s in steps}
+
+
+def step_for(render, budget: float, pilot: float = 1.0, steps=RATES) -> float:
+    """The coarsest of ``steps`` whose error, predicted from ``render(step)``'s pilot images
+    at ``pilot`` and ``pilot``/2, is within ``budget``; when that is finer than both pilots,
+    a third at ``pilot``/4 measures how fast the error falls first (module docstring)."""
+    images = [render(pilot), render(pilot / 2)]
+    if choose(predicted_errors(images, pilot, steps), budget) < pilot / 2:
+        images.append(render(pilot / 4))
+    return choose(predicted_errors(images, pilot, steps), budget)
 
 
 def choose(errors: dict[float, float], budget: float) -> float:

@@ -419,7 +419,7 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--view", default="iso")
     c.add_argument("--projection", default="PERSP", choices=["PERSP", "ORTHO"])
     c.add_argument("--step", type=float, default=None,
-                   help="caster step in voxels (default: the coarsest of ½, ¼, ⅛ within the "
+                   help="caster step in voxels (default: the coarsest of ½ to 1/16 within the "
                         "error budget, from pilot renders)")
     c.add_argument("--tolerance", type=float, default=TOLERANCE,
                    help="largest RMSE that passes (the check's own steps are chosen to add at "

@@ -287,14 +287,13 @@ class Plot:
 
     def check_step_rate(self, background=(0.0, 0.0, 0.0), resolution=None,
                         tolerance: float = TOLERANCE) -> float:
-        """The step rate of this plot's check render (volplot.check_step): two pilot renders
-        of the plot alone at step rates 1 and ½, at most 64 pixels on a side."""
+        """The step rate of this plot's check render (volplot.check_step): pilot renders of
+        the plot alone at step rates 1 and ½ (and ¼), at most 64 pixels on a side."""
         budget = budgets(tolerance)[0]
         small = check_step.pilot_resolution(resolution or read_camera(self.scene).resolution)
         with shown_alone(self.object):
-            coarse, fine = [self.render("check", background=background, resolution=small,
-                                        step_rate=r).rgba for r in (1.0, 0.5)]
-        return check_step.choose(check_step.predicted_errors(coarse, fine), budget)
+            return check_step.step_for(lambda rate: self.render(
+                "check", background=background, resolution=small, step_rate=rate).rgba, budget)
 
     def check_options(self, step_voxels: float = CHECK_STEP, options=None) -> dict:
         """The reference caster's options of a check: ``step_voxels`` steps, no early
@@ -307,15 +306,12 @@ class Plot:
 
 def _reference_step(caster, camera, background, budget, options) -> float:
     """The reference caster's step for a check (volplot.check_step): pilot renders at ½ and
-    ¼ voxel, at most 64 pixels on a side, in this process."""
+    ¼ voxel (and ⅛), at most 64 pixels on a side, in this process."""
     voxel = float(caster.spacing.min())
     small = replace(camera, resolution=check_step.pilot_resolution(camera.resolution))
-    coarse, fine = (caster.with_step(s * voxel).render(small, background=background, workers=1,
-                                                        **options)
-                    for s in check_step.REFERENCE_STEPS[:2])
-    errors = check_step.predicted_errors(coarse, fine, check_step.REFERENCE_STEPS[0],
-                                         check_step.REFERENCE_STEPS)
-    return check_step.choose(errors, budget) * voxel
+    steps = check_step.REFERENCE_STEPS
+    return voxel * check_step.step_for(lambda s: caster.with_step(s * voxel).render(
+        small, background=background, workers=1, **options), budget, steps[0], steps)
 
 
 def compare_check(cycles, reference, background):

@@ -28,3 +28,13 @@ def test_smooth_scene_is_checked_at_a_coarse_step_and_a_sharp_one_at_a_fine_one(
     # measured: 5e-3 at step rate 1, 3.7e-4 at ¼: none within the 2.5e-4 budget, so the finest
     assert q.check_step_rate() == 0.125
     assert q.check().rmse < 1e-3
+
+
+def test_an_opaque_surface_passes_its_check(empty_scene):
+    """The README's x*x - y*y + z in the default look: its faces are opaque within a voxel,
+    so the error falls about as the step, not its square. Two pilots (p = 2) chose ⅛ voxel
+    for Cycles and the reference, and the check failed at 1.07e-3; the third pilot measures
+    the order and both march 1/16 (4.96e-4 measured)."""
+    p = volplot.plot("x*x - y*y + z", shape=(48, 48, 48), resolution=(64, 64), empty=True)
+    assert p.check_step_rate() == 0.0625
+    assert p.check().rmse < 1e-3
