@@ -12,6 +12,7 @@ from __future__ import annotations
 import shutil
 import tempfile
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -73,7 +74,8 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
                 refresh_culling(obj)
                 warn_visible_background(obj)
             check_grid_binding(obj)
-    tmpdir = Path(tempfile.mkdtemp(prefix="volplot-render-"))
+    series = _SERIES.get(scene.as_pointer())
+    tmpdir = series.folder if series else Path(tempfile.mkdtemp(prefix="volplot-render-"))
     try:
         with borrowed(scene):
             apply_settings(settings, scene)
@@ -87,13 +89,62 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
                 bpy.ops.render.render(write_still=True, scene=scene.name)
             seconds = time.perf_counter() - start
             _check_render_file(exr, scene.render)
-            rgba = read_exr(exr)
+            rgba = series.read() if series else read_exr(exr)
             if k > 1:
                 rgba = downsample(rgba, k, settings.pixel_filter, settings.filter_width)
             files = [_save(scene, settings, p, rgba, from_array=k > 1) for p in paths]
     finally:
-        shutil.rmtree(tmpdir, ignore_errors=True)
+        if series is None:
+            shutil.rmtree(tmpdir, ignore_errors=True)
     return RenderResult(rgba=rgba, seconds=seconds, settings=settings, files=files)
+
+
+@dataclass
+class _Series:
+    """An open :func:`render_series`: its folder, and the image data-block that reads each
+    render back from the folder's EXR (reloaded, not made anew: every data-block added or
+    removed makes Cycles load the grids again)."""
+
+    folder: Path
+    image: object
+
+    def read(self) -> np.ndarray:
+        self.image.reload()
+        w, h = self.image.size
+        px = np.empty(w * h * 4, np.float32)
+        self.image.pixels.foreach_get(px)
+        return np.ascontiguousarray(px.reshape(h, w, 4)[::-1])
+
+
+#: The open render series, by scene (its pointer).
+_SERIES: dict[int, _Series] = {}
+
+
+@contextmanager
+def render_series(scene, background=(0.0, 0.0, 0.0)):
+    """A block of renders of ``scene`` that differ only in camera, resolution, samples and
+    step (a check's pilots and its render, a figure's views): Cycles keeps its scene between
+    them (persistent data) instead of loading every grid again for each (512³: 0.8 s a
+    render), and frees it when the block ends, which leaves the scene's settings as they
+    were. Renders into files (``paths``) still add data-blocks, and so still reload."""
+    key = scene.as_pointer()
+    if key in _SERIES:  # inside another series of the same scene: that one serves
+        yield scene
+        return
+    folder = Path(tempfile.mkdtemp(prefix="volplot-render-"))
+    image = bpy.data.images.new("volplot render series", 4, 4, alpha=True, float_buffer=True)
+    image.source, image.filepath = "FILE", str(folder / "render.exr")  # before any render
+    image.alpha_mode = "PREMUL"  # as Blender loads an EXR (read_exr): Cycles' own pixels
+    try:
+        with borrowed(scene):
+            scene.render.use_persistent_data = True
+            use_background(scene, background)
+            _SERIES[key] = _Series(folder, image)
+            yield scene
+    finally:
+        _SERIES.pop(key, None)
+        bpy.data.images.remove(image)
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def _check_render_file(exr: Path, r) -> None:

@@ -22,7 +22,7 @@ from mathutils import Vector
 from . import check_step, compat, label_maps
 from .camera import Camera
 from .check_step import TOLERANCE, budgets
-from .cycles import RenderResult, render
+from .cycles import RenderResult, render, render_series
 from .errors import SceneError, VolumeError
 from .framing import frame as frame_view
 from .framing import frame_views
@@ -279,7 +279,7 @@ class Plot:
         if max_side and max(w, h) > max_side:
             s = max_side / max(w, h)
             camera = replace(camera, resolution=(max(1, round(w * s)), max(1, round(h * s))))
-        with shown_alone(self.object):
+        with shown_alone(self.object), render_series(self.scene, background):
             rate = step_rate or self.check_step_rate(background, camera.resolution, tolerance)
             image = self.render("check", background=background,
                                 resolution=tuple(camera.resolution), step_rate=rate).rgba
@@ -291,7 +291,7 @@ class Plot:
         the plot alone at step rates 1 and ½ (and ¼), at most 64 pixels on a side."""
         budget = budgets(tolerance)[0]
         small = check_step.pilot_resolution(resolution or read_camera(self.scene).resolution)
-        with shown_alone(self.object):
+        with shown_alone(self.object), render_series(self.scene, background):
             return check_step.step_for(lambda rate: self.render(
                 "check", background=background, resolution=small, step_rate=rate).rgba, budget)
 

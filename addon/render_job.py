@@ -131,6 +131,7 @@ def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check
     """Render one recipe's panels (its camera, or the cameras of ``figure["panels"]`` for
     the first recipe) in a scratch scene; returns ([Panel], seconds, comparison)."""
     from .camera import Camera
+    from .cycles import render_series
     from .figure.layout import Panel
     from .framing import visible_bounds
     from .plotting import plot, scratch
@@ -153,18 +154,19 @@ def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check
         p = plot(volume, cmap=tf, resolution=cameras[0].resolution, empty=True,
                  unit_distance=tf.unit_distance, clip_planes=planes, clip_box=clip_box,
                  name=SCRATCH_NAME)
-        for k, camera in enumerate(cameras):
-            set_camera(camera, p.scene)
-            p.camera = camera
-            result = p.render(settings, path=output if bare else None)
-            seconds += result.seconds
-            panels.append(Panel(result.rgba, panel_camera(camera, result.rgba, bounds), tf,
-                                bounds=bounds, units=volume.length_units,
-                                label=own["label"] or tf.color_field or volume.quantity,
-                                space=own["space"],
-                                value_units=str(volume.provenance.get("value_units") or ""),
-                                value_range=volume.value_range, names=names,
-                                title=titles[k] if k < len(titles) else ""))
+        with render_series(p.scene, settings.background):  # the grid loaded once
+            for k, camera in enumerate(cameras):
+                set_camera(camera, p.scene)
+                p.camera = camera
+                result = p.render(settings, path=output if bare else None)
+                seconds += result.seconds
+                panels.append(Panel(
+                    result.rgba, panel_camera(camera, result.rgba, bounds), tf, bounds=bounds,
+                    units=volume.length_units,
+                    label=own["label"] or tf.color_field or volume.quantity, space=own["space"],
+                    value_units=str(volume.provenance.get("value_units") or ""),
+                    value_range=volume.value_range, names=names,
+                    title=titles[k] if k < len(titles) else ""))
         if check:
             comparison = p.check(tolerance=tolerance)
     return panels, seconds, comparison

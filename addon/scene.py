@@ -791,7 +791,8 @@ def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings
     settings = preset(settings)
     scene = scene or bpy.context.scene
     r = scene.render
-    r.engine = "CYCLES"
+    if r.engine != "CYCLES":  # setting it, even to itself, makes Cycles load every grid again
+        r.engine = "CYCLES"
     c = scene.cycles
     if settings.device:
         c.device = settings.device
@@ -819,7 +820,8 @@ def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings
     view.use_curve_mapping = False
     if hasattr(view, "use_white_balance"):  # Blender 4.3+
         view.use_white_balance = False
-    scene.display_settings.display_device = "sRGB"
+    if scene.display_settings.display_device != "sRGB":  # as the engine: set only to change
+        scene.display_settings.display_device = "sRGB"
     r.dither_intensity = 0.0  # 8-bit files are the exact rounding of the float image
     if settings.threads:
         r.threads_mode = "FIXED"
@@ -841,14 +843,23 @@ def apply_settings(settings: RenderSettings | str, scene=None) -> RenderSettings
 def use_background(scene, background, temporary: bool = True):
     """Point the scene at a world that is a plain background (linear RGB, or
     ``"transparent"``: black, with film transparency). The scene's own world is not edited;
-    a ``temporary`` world is removed by :func:`volplot.scene_state.borrowed`."""
+    a ``temporary`` world is removed by :func:`volplot.scene_state.borrowed`. A temporary
+    world already showing this background is kept: a new world makes Cycles load every
+    grid again (volplot.cycles.render_series)."""
     transparent = isinstance(background, str)
     if transparent and background != "transparent":
         raise SceneError(f"background {background!r}: use an RGB triple or 'transparent'")
     colour = (0.0, 0.0, 0.0) if transparent else tuple(float(v) for v in background)
+    key = [*colour, float(transparent)]
+    world = scene.world
+    if temporary and world is not None and world.get("volplot_temporary") \
+            and list(world.get("volplot_background", ())) == key:
+        scene.render.film_transparent = transparent
+        return world
     world = bpy.data.worlds.new("volplot background")
     if temporary:
         world["volplot_temporary"] = True
+        world["volplot_background"] = key
     build_tree(compat.node_tree(world), [
         dict(name="background", type="ShaderNodeBackground", label="Background (linear RGB)",
              loc=(0, 0), inputs={"Color": (*colour, 1.0), "Strength": 1.0}),
