@@ -213,7 +213,7 @@ class Plot:
         """:meth:`reference` as a function of no arguments that uses no Blender data, so
         it may run in a thread (the UI's Check does so to keep Blender responsive).
         ``auto_step`` marches the coarsest of check_step.REFERENCE_STEPS whose error, from
-        two small pilot renders, is within its budget for a check judged by ``tolerance``
+        small pilot renders, is within its budget for a check judged by ``tolerance``
         (``step`` is then ignored)."""
         from .caster import Raycaster
         from .pixel_filter import filter_offsets
@@ -266,7 +266,7 @@ class Plot:
                      step_rate: float | None = None, tolerance: float = TOLERANCE):
         """The Cycles half of a check: (image, the camera the reference must use), of this
         plot alone (the scene's other objects are hidden for it). Its step rate is the
-        coarsest whose error, measured on two small pilot renders, stays within Cycles'
+        coarsest whose error, measured on small pilot renders, stays within Cycles'
         budget for a check judged by ``tolerance`` (volplot.check_step), or ``step_rate``."""
         if self.mode != "emission":
             raise SceneError(
