@@ -15,10 +15,12 @@ predicted error is within the budget, or the finest when none is.
 The reference caster, the judge, gets the same treatment with pilots at ½, ¼ (and ⅛) voxel
 for its midpoint-rule error, marching the coarsest of ``REFERENCE_STEPS`` within its budget.
 
-The budgets are shares of the tolerance the check is judged by (:func:`budgets`). A real
-difference between Cycles and the integral and the check's own step errors add in
-quadrature, so with shares ¼ and ⅒ the check's own error, √(¼² + ⅒²) = 0.27 of the
-tolerance, lets every real difference above 0.96 of the tolerance fail it.
+The budgets are shares of the tolerance the check is judged by (:func:`budgets`): each
+side's steps may add a quarter of it. A real difference between Cycles and the integral and
+the check's own step errors add in quadrature, so the check's own error, √(¼² + ¼²) = 0.35
+of the tolerance, lets every real difference above 0.94 of the tolerance fail it. (A tenth
+for the reference doubled the panel's check of a clipped brain, ⅛ → 1/16 voxel, for an RMSE
+of 1.19e-4 instead of 1.46e-4 against a tolerance of 1e-3.)
 """
 
 from __future__ import annotations
@@ -33,8 +35,9 @@ TOLERANCE = 1e-3
 #: Step rates a check may use (voxels per step), coarsest first; the finest are for surfaces
 #: the transfer function makes opaque, where the error falls only about as the step.
 RATES = (2.0, 1.0, 0.5, 0.25, 0.125, 0.0625)
-#: Shares of the tolerance that the steps of Cycles and of the reference caster may add.
-CYCLES_SHARE, REFERENCE_SHARE = 0.25, 0.1
+#: The share of the tolerance that the steps of Cycles, and those of the reference caster,
+#: may each add.
+SHARE = 0.25
 #: Reference caster steps a check may use (voxels), coarsest first.
 REFERENCE_STEPS = (0.5, 0.25, 0.125, 0.0625)
 #: Longest side of the pilot renders, in pixels.
@@ -45,13 +48,13 @@ def budgets(tolerance: float = TOLERANCE) -> tuple[float, float]:
     """The RMSE budgets (Cycles', the reference caster's) of a check judged by ``tolerance``.
 
     >>> budgets()
-    (0.00025, 0.0001)
+    (0.00025, 0.00025)
     """
     if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) \
             or not 0 < tolerance < np.inf:
         raise RenderError(f"tolerance={tolerance!r}: give the largest RMSE that passes, a "
                           f"number above 0 (the default is {TOLERANCE:g})")
-    return CYCLES_SHARE * tolerance, REFERENCE_SHARE * tolerance
+    return SHARE * tolerance, SHARE * tolerance
 
 
 def predicted_errors(pilots, pilot: float = 1.0, steps=RATES) -> dict[float, float]:

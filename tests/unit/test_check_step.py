@@ -60,9 +60,9 @@ def test_a_third_pilot_measures_how_fast_the_error_falls(order, error_at_1, expe
 
 def test_the_budgets_are_shares_of_the_tolerance():
     cycles, reference = check_step.budgets(4e-4)
-    assert (cycles, reference) == pytest.approx((1e-4, 4e-5))
-    # the check's own error moves the line a real difference fails at by under 4 %
-    assert np.sqrt(1 - (cycles**2 + reference**2) / 4e-4**2) > 0.96
+    assert (cycles, reference) == pytest.approx((1e-4, 1e-4))
+    # the check's own error moves the line a real difference fails at by under 7 %
+    assert np.sqrt(1 - (cycles**2 + reference**2) / 4e-4**2) > 0.93
 
 
 @pytest.mark.parametrize("bad", [0, -1e-3, float("nan"), float("inf"), "1e-3", True])
