@@ -50,7 +50,14 @@ def _series(tif, path, series: int | None):
 
 def _check_chain(tif, path) -> None:
     """Refuse a chain of pages that loops back (a damaged next-page offset): tifffile follows
-    such a loop for ever unless it meets it at exactly its 100th page."""
+    such a loop for ever unless it meets it at exactly its 100th page. Then have tifffile
+    index every page: unindexed, its ``series`` can step past the last page for ever
+    (tifffile 2026.3.3, on a damaged 509-byte file the fuzzer found)."""
+    _walk_chain(tif, path)
+    len(tif.pages)
+
+
+def _walk_chain(tif, path) -> None:
     fmt, fh = tif.tiff, tif.filehandle
     try:
         offset = tif.pages.first.offset

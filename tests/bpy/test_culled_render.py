@@ -79,7 +79,7 @@ def test_edit_that_shows_everything_falls_back_to_the_full_grid(empty_scene):
     culling_guard(p.scene)  # the extension runs this after every material edit
     m = meta(p.object)
     assert m["culled"] is None and p.object.data.filepath == m["file"]
-    c = Plot.from_object(p.object).check()
+    c = Plot.from_object(p.object).check(tolerance=1e-4)  # steps fit for 1e-4
     assert c.rmse <= 1e-4, str(c)
     rgb = p.render("check").rgba[..., :3]
     edge = np.concatenate([rgb[0], rgb[-1], rgb[:, 0], rgb[:, -1]])

@@ -120,6 +120,32 @@ def test_tiff_page_chain_loop(tmp_path):
         load(tmp_path / "slices")
 
 
+#: A damaged 509-byte TIFF (the fuzzer's, seed 1): three pages, a broken tag table.
+#: tifffile 2026.3.3's ``series`` stepped past its last page for ever unless the pages were
+#: indexed first.
+UNINDEXED_SERIES = (
+    "SUkqAAgAAAAOAAABBAABAAAABAAAAAEBBAABAAAAAwAAAAIBAwABAAAAEAAAAAABAAAABAAAAAEBBAABAAAA"
+    "AwAAAAIBAwABAAAAEAAAAAMBAwABAAAAAQAAAAYBAwABAAAAAQAAAA4BAgBrAAAAtgAAABEBBAABAAAAgAEA"
+    "ABUBAwABAAABAAAAAAABsAABAAAAAwAAABcBBAABAAAAGAAAABoBBQABAAAAYAEAABsBBQABAAAAaAEAACgB"
+    "AwABAAAAAf8B1mNrPXRydWUKbW9kZT1ncmF5c2NhbGUKbG9vcD1mYWxzZQpzcGFjaW5nPTEuMQp1bml0PW1p"
+    "Y3IDAAAAAgAAAAwAAAEEAAEAAAAEAAAAAQEEAAEAAAADAAAAAgEDAAEAAAAQAAAAAwEDAAEAAAABAAAABgED"
+    "AAEAkZGRkZGRkZGRkZGRkZGRkQABAAAAdgIAABsoAQMAAQAAAAEAAAAsAwAAAgAAAAEAAAADAAAAAgAAAAwA"
+    "AAEEAAEAAAAEAAAAAQEEAAEAAAADAAAAAgEDAAEAAAAQAAAAAwEDAAEAAAABAAAABgEDAAEAAAABAAAAEQEE"
+    "AAEAAADIAQAAAAAAGgEFAAEAAAB2AgAAGwEFAAEAAAB+AgAAKAEDAAEAAAABAAA7AAAAAAIAAAABAAAAAwAA"
+    "AAIAAAA="
+)
+
+
+def test_tiff_series_of_unindexed_pages(tmp_path):
+    import base64
+
+    path = tmp_path / "x.tif"
+    path.write_bytes(base64.b64decode("".join(UNINDEXED_SERIES)))
+    for read in (load, info):
+        with within(30), pytest.raises(ReaderError, match=r"x\.tif: a volume needs 3-D data"):
+            read(path)
+
+
 def vdb_file(path, old: bytes, new: bytes):
     """A volplot .vdb with ``old`` replaced by ``new`` (same length: offsets stay valid)."""
     Volume.from_array(np.ones((4, 3, 2), np.float32), units="mm").write_vdb(path)
