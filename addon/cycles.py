@@ -110,10 +110,7 @@ class _Series:
 
     def read(self) -> np.ndarray:
         self.image.reload()
-        w, h = self.image.size
-        px = np.empty(w * h * 4, np.float32)
-        self.image.pixels.foreach_get(px)
-        return np.ascontiguousarray(px.reshape(h, w, 4)[::-1])
+        return _pixels(self.image)
 
 
 #: The open render series, by scene (its pointer).
@@ -243,9 +240,14 @@ def read_exr(path) -> np.ndarray:
     """A float EXR as (H, W, 4) float32, row 0 at the top."""
     img = bpy.data.images.load(str(path), check_existing=False)
     try:
-        w, h = img.size
-        px = np.empty(w * h * 4, np.float32)
-        img.pixels.foreach_get(px)
+        return _pixels(img)
     finally:
         bpy.data.images.remove(img)
+
+
+def _pixels(image) -> np.ndarray:
+    """An image data-block's pixels as (H, W, 4) float32, row 0 at the top."""
+    w, h = image.size
+    px = np.empty(w * h * 4, np.float32)
+    image.pixels.foreach_get(px)
     return np.ascontiguousarray(px.reshape(h, w, 4)[::-1])

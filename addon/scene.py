@@ -852,20 +852,19 @@ def use_background(scene, background, temporary: bool = True):
     colour = (0.0, 0.0, 0.0) if transparent else tuple(float(v) for v in background)
     key = [*colour, float(transparent)]
     world = scene.world
-    if temporary and world is not None and world.get("volplot_temporary") \
-            and list(world.get("volplot_background", ())) == key:
-        scene.render.film_transparent = transparent
-        return world
-    world = bpy.data.worlds.new("volplot background")
-    if temporary:
-        world["volplot_temporary"] = True
-        world["volplot_background"] = key
-    build_tree(compat.node_tree(world), [
-        dict(name="background", type="ShaderNodeBackground", label="Background (linear RGB)",
-             loc=(0, 0), inputs={"Color": (*colour, 1.0), "Strength": 1.0}),
-        dict(name="output", type="ShaderNodeOutputWorld", label="Output", loc=(250, 0)),
-    ], [("background", 0, "output", "Surface")])
-    scene.world = world
+    if not (temporary and world is not None and world.get("volplot_temporary")
+            and list(world.get("volplot_background", ())) == key):
+        world = bpy.data.worlds.new("volplot background")
+        if temporary:
+            world["volplot_temporary"] = True
+            world["volplot_background"] = key
+        build_tree(compat.node_tree(world), [
+            dict(name="background", type="ShaderNodeBackground",
+                 label="Background (linear RGB)", loc=(0, 0),
+                 inputs={"Color": (*colour, 1.0), "Strength": 1.0}),
+            dict(name="output", type="ShaderNodeOutputWorld", label="Output", loc=(250, 0)),
+        ], [("background", 0, "output", "Surface")])
+        scene.world = world
     scene.render.film_transparent = transparent
     return world
 
