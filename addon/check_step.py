@@ -12,8 +12,10 @@ step finer than the pilots, a third pilot at ¼ measures p (from the ratio of th
 differences, held to [1, 2]) before the step is chosen: the coarsest of ``RATES`` whose
 predicted error is within the budget, or the finest when none is.
 
-The reference caster, the judge, gets the same treatment with pilots at ½, ¼ (and ⅛) voxel
-for its midpoint-rule error, marching the coarsest of ``REFERENCE_STEPS`` within its budget.
+The reference caster, the judge, gets the same treatment with pilots at 1 and ½ (and ¼)
+voxel for its midpoint-rule error, marching the coarsest of ``REFERENCE_STEPS`` within its
+budget: one voxel on smooth scenes (the fidelity scenes' Gaussian: 1.5e-5 from the caster at
+1/32 voxel, against a budget of 2.5e-4), down to 1/16 on hard-edged ones.
 
 The budgets are shares of the tolerance the check is judged by (:func:`budgets`): each
 side's steps may add a quarter of it. A real difference between Cycles and the integral and
@@ -39,7 +41,7 @@ RATES = (2.0, 1.0, 0.5, 0.25, 0.125, 0.0625)
 #: may each add.
 SHARE = 0.25
 #: Reference caster steps a check may use (voxels), coarsest first.
-REFERENCE_STEPS = (0.5, 0.25, 0.125, 0.0625)
+REFERENCE_STEPS = (1.0, 0.5, 0.25, 0.125, 0.0625)
 #: Longest side of the pilot renders, in pixels.
 PILOT_SIDE = 64
 

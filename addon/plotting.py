@@ -305,8 +305,8 @@ class Plot:
 
 
 def _reference_step(caster, camera, background, budget, options) -> float:
-    """The reference caster's step for a check (volplot.check_step): pilot renders at ½ and
-    ¼ voxel (and ⅛), at most 64 pixels on a side, in this process."""
+    """The reference caster's step for a check (volplot.check_step): pilot renders at 1 and
+    ½ voxel (and ¼), at most 64 pixels on a side, in this process."""
     voxel = float(caster.spacing.min())
     small = replace(camera, resolution=check_step.pilot_resolution(camera.resolution))
     steps = check_step.REFERENCE_STEPS

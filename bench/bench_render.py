@@ -8,7 +8,7 @@ at its own 256² and is compared with a 256² reference. The ``check`` rows run 
 the full grid (``cull=False``) and on the culled grid that ``plot`` makes by default
 (volplot.culling); the one-off cost of writing the culled grid is printed too. Last,
 ``Plot.check()`` end to end, with the step rate its pilot renders choose
-(volplot.check_step).
+(volplot.check_step), best of 3 like VTK.
 
     .venv/bin/python bench/bench_render.py [--sizes 128 256] [--resolution 512]
 """
@@ -80,12 +80,16 @@ def main(argv=None) -> None:
         t = time.perf_counter()
         rate = p.check_step_rate()
         pilots = time.perf_counter() - t
-        t = time.perf_counter()
-        c = p.check()
-        check_s = time.perf_counter() - t
+        seconds = []
+        for _ in range(3):  # best of 3, as VTK's: the runs least disturbed by other work
+            t = time.perf_counter()
+            c = p.check()
+            seconds.append(time.perf_counter() - t)
+        check_s = min(seconds)
         print(f"  Plot.check() end to end (render, reference, compare): step rate {rate:g} "
-              f"from the pilots ({pilots:.2f} s), {check_s:.1f} s = {check_s / vtk_s:.1f}× "
-              f"VTK, RMSE {c.rmse:.2e}")
+              f"from the pilots ({pilots:.2f} s), best of 3 {check_s:.2f} s = "
+              f"{check_s / vtk_s:.1f}× VTK (runs: {', '.join(f'{s:.2f}' for s in seconds)} "
+              f"s), RMSE {c.rmse:.2e}")
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 import os
 import weakref
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -57,10 +58,17 @@ class Raycaster:
         self.tf = tf
         self.lighting = tuple(float(x) for x in lighting)
         self.background = 0.0 if self.emission else float(getattr(volume, "background", 0.0))
-        self.grid, self.strides = corner_grid(data, self.background)
         self.lo, self.hi = sample_range(data, self.background)
         self.lut_size = max(int(lut_size), 2)
         sigma, rgb, alpha = tables(tf, self.lo, self.hi, self.lut_size, self.unit_distance)
+        self.preintegrated = bool(preintegrated)
+        skip = (empty_space_skipping and mode in ("emission_absorption", "lit")
+                and not self.preintegrated)
+        with ThreadPoolExecutor(1) as pool:  # numpy frees the GIL in both builds' loops
+            blocks = pool.submit(SkipGrid, data, sigma, self.lo, self.hi, self.background,
+                                 self.origin, self.spacing) if skip else None
+            self.grid, self.strides = corner_grid(data, self.background)
+            self.blocks = blocks.result() if skip else None
         self.lut = rows(sigma, *rgb.T)  # (4, n − 1): σ, r, g, b
         self.ramp = None
         ramp = getattr(tf, "gradient_ramp", None)
@@ -76,7 +84,6 @@ class Raycaster:
             crgb = tables(tf, clo, chi, self.lut_size, self.unit_distance)[1]
             self.colour = (corner_grid(cdata)[0], clo, chi, rows(*crgb.T))
         self.clips = clip_halfspaces(clip_planes, clip_box, self.origin, self.spacing)
-        self.preintegrated = bool(preintegrated)
         if self.preintegrated:
             if (mode != "emission_absorption" or self.ramp is not None
                     or self.colour is not None or self.emission is not None):
@@ -84,10 +91,6 @@ class Raycaster:
                                    "with a 1-D transfer function only; turn it off for 'lit', "
                                    "'mip', 'average', gradient ramps and colour fields")
             self.preint = preintegration.preintegrate(sigma, rgb, self.step)
-        skip = (empty_space_skipping and mode in ("emission_absorption", "lit")
-                and not self.preintegrated)
-        self.blocks = (SkipGrid(data, sigma, self.lo, self.hi, self.background, self.origin,
-                                self.spacing) if skip else None)
         self._pool = self._finalizer = None
 
 

@@ -38,3 +38,32 @@ def test_an_opaque_surface_passes_its_check(empty_scene):
     p = volplot.plot("x*x - y*y + z", shape=(48, 48, 48), resolution=(64, 64), empty=True)
     assert p.check_step_rate() == 0.0625
     assert p.check().rmse < 1e-3
+
+
+def test_the_reference_marches_the_coarsest_step_within_its_budget(empty_scene):
+    """The judge's own step (check_step.REFERENCE_STEPS, from its pilots): one voxel for a
+    smooth scene, ¼ or finer for a slab's one-voxel faces; at either, its image is within
+    its budget of the integral (the caster at 1/32 voxel)."""
+    from volplot.caster import Raycaster
+    from volplot.check_step import budgets
+    from volplot.plotting import _reference_step, cycles_transfer, read_camera
+
+    smooth = volplot.Volume.from_expression("exp(-(x*x + y*y + z*z) / (2 * 0.3**2))",
+                                            ((-1, 1),) * 3, (40, 40, 40))
+    a = np.zeros((32, 32, 32), np.float32)
+    a[:, :, 10:22] = 1.0
+    slab = volplot.Volume.from_array(a, spacing=(0.05,) * 3, origin=(-0.775,) * 3)
+    budget, options = budgets()[1], {"early_termination": 1.0}
+    for volume, coarsest, cmap, high in ((smooth, 1.0, "inferno", 0.6),
+                                         (slab, 0.25, "gray", 0.3)):
+        p = volplot.plot(volume, cmap=TransferFunction.from_colormap(
+            cmap, vmin=0, vmax=1, opacity=("linear", {"high": high}), unit_distance=0.2),
+            view="iso", resolution=(64, 64), fit="grid", empty=True)
+        camera, voxel = read_camera(p.scene), min(volume.spacing)
+        with Raycaster(volume, cycles_transfer(p.object.data.materials[0])) as caster:
+            step = _reference_step(caster, camera, (0, 0, 0), budget, options)
+            image, truth = (caster.with_step(s).render(camera, early_termination=1.0)
+                            for s in (step, voxel / 32))
+        rmse = float(np.sqrt(np.mean((image[..., :3] - truth[..., :3]) ** 2)))
+        assert (step / voxel == 1.0) if coarsest == 1.0 else (step / voxel <= coarsest)
+        assert rmse <= budget, (step / voxel, rmse)
