@@ -46,8 +46,8 @@ class Volume:
     """A field on a regular grid plus what a plot needs to label it.
 
     ``data`` is float32 (or int32 for label volumes) indexed ``[x, y, z]``; it may be a
-    lazy slab source (a numpy memmap, zarr, h5py or dask array) that is read one x-slab at a
-    time when written. ``fields`` holds extra named grids of the same shape (for example
+    lazy slab source (a numpy memmap, zarr, h5py or dask array, or :class:`Converted` data of
+    another dtype) that is read one x-slab at a time when written. ``fields`` holds extra named grids of the same shape (for example
     ``gradient_magnitude`` or a second quantity that drives colour), or of that shape
     plus a last axis of 3 (vector grids: a label map's class indicators, computed from the
     labels when read). ``background`` is the value of the field everywhere outside the
@@ -87,7 +87,9 @@ class Volume:
         to float32 and a warning is recorded when values lose precision. NaN and Inf are
         refused unless ``nan="background"`` (replace by ``background``) or ``nan=<value>``.
         numpy memmaps and other sliceable arrays (zarr, h5py, dask) are not loaded: they are
-        checked and written slab by slab.
+        checked and written slab by slab. Data of another dtype is not copied either: the
+        volume reads it through :class:`Converted`, a slab at a time (a float64 array in
+        memory is not held a second time as float32).
 
         >>> Volume.from_array(np.arange(8).reshape(2, 2, 2), labels=True).data.dtype
         dtype('int32')
@@ -117,24 +119,24 @@ class Volume:
                 f"labels=True needs integer or bool data, got {dtype}; round it first "
                 "(np.rint(a).astype(int)) if the values are class numbers"
             )
-        report = _Scan()
         if lazy:
-            for _, slab in _slabs(a, shape):
-                report.add(slab, dtype, target)
-            data = a
             prov["lazy"] = type(a).__name__
         else:
-            arr = np.asarray(a)
-            report.add(arr, dtype, target)
-            data = (_convert(arr, target, nan_value) if report.bad
-                    else arr.astype(target, copy=False))
-            data = np.ascontiguousarray(data)
+            a = np.asarray(a)
+        report = _Scan()
+        for _, slab in _slabs(a, shape):  # views of an array in memory: no copies
+            report.add(slab, dtype, target)
         report.finish(shape, nan, prov)
-        if lazy and report.bad:  # replacing values needs a copy: read it into memory
+        if report.bad:  # replacing values needs a copy: read it into memory
             data = np.empty(shape, target)
             for i0, slab in _slabs(a, shape):
                 data[i0:i0 + len(slab)] = _convert(slab, target, nan_value)
-            prov["lazy"] = f"{prov['lazy']} (read into memory to replace NaN/Inf)"
+            if lazy:
+                prov["lazy"] = f"{prov['lazy']} (read into memory to replace NaN/Inf)"
+        elif dtype != target:  # float64, integers, bool: converted a slab at a time when read
+            data = Converted(a, target)
+        else:
+            data = a if lazy else np.ascontiguousarray(a)
         vmin, vmax = report.range(nan_value)
         return cls(
             data=data,
@@ -539,6 +541,23 @@ def _convert(arr: np.ndarray, target, nan_value: float | None) -> np.ndarray:
     out = arr.astype(target)
     out[~np.isfinite(arr)] = nan_value
     return out
+
+
+class Converted:
+    """``source`` read as ``dtype``: each read converts only the block asked for, so the
+    source is never held a second time in the grid's dtype."""
+
+    def __init__(self, source, dtype):
+        self.source, self.dtype = source, np.dtype(dtype)
+        self.shape, self.ndim = tuple(source.shape), len(source.shape)
+        if getattr(source, "chunks", None):  # a chunked store: read it chunk-aligned
+            self.chunks = source.chunks
+
+    def __getitem__(self, key):
+        return np.asarray(self.source[key]).astype(self.dtype)
+
+    def __array__(self, dtype=None):
+        return self[...] if dtype is None else self[...].astype(dtype, copy=False)
 
 
 def _is_lazy(a) -> bool:

@@ -30,7 +30,8 @@ def exact(xyz, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), units=None, dtyp
         assert v.spacing == tuple(float(s) for s in spacing), v.spacing
         assert v.origin == tuple(float(o) for o in origin), v.origin
         assert units is None or v.units == units, v.units
-        assert dtype is None or v.data.dtype == np.dtype(dtype), v.data.dtype
+        stored = getattr(v.data, "source", v.data)  # what Volume.data converts, if anything
+        assert dtype is None or stored.dtype == np.dtype(dtype), stored.dtype
     return check
 
 

@@ -35,7 +35,8 @@ def test_diagonal_affine_with_flip_places_marker(tmp_path, suffix):
     np.testing.assert_allclose(v.index_to_world(ijk), world(affine, MARK), rtol=1e-6)
     assert v.provenance["reoriented"]["flipped"] == ["x"]
     if suffix == ".nii":
-        assert isinstance(v.data, np.memmap)  # lazy: a reoriented view of the file
+        # lazy: a reoriented view of the file, converted to float32 a slab at a time
+        assert isinstance(v.data.source, np.memmap)
 
 
 def test_axis_swap_and_micron_units(tmp_path):

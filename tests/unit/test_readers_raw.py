@@ -27,7 +27,7 @@ def test_raw_layouts(tmp_path, order, byte_order):
     a = write(tmp_path / "v.raw", order, byte_order, offset=16)
     v = load(tmp_path / "v.raw", shape=SHAPE, dtype="uint16", byte_order=byte_order,
              order=order, offset=16, spacing=(0.5, 0.7, 1.1), origin=(1, 2, 3))
-    assert isinstance(v.data, np.memmap)
+    assert isinstance(v.data.source, np.memmap)  # uint16 read as float32 a slab at a time
     np.testing.assert_array_equal(v.array(), a)
     np.testing.assert_allclose(v.index_to_world(np.argwhere(v.array() == 700)[0]),
                                (3.0, 2.7, 5.2))

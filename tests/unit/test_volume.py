@@ -17,8 +17,8 @@ def test_exact_dtypes_keep_values(dtype):
     rng = np.random.default_rng(1)
     a = (rng.random(ODD) * 100).astype(dtype)
     v = Volume.from_array(a)
-    assert v.data.dtype == np.float32
-    np.testing.assert_array_equal(v.data.astype(np.float64), a.astype(np.float64))
+    assert v.data.dtype == np.float32 and v.array().dtype == np.float32
+    np.testing.assert_array_equal(v.array().astype(np.float64), a.astype(np.float64))
     assert v.provenance["dtype"] == np.dtype(dtype).name
     assert v.value_range == (float(a.min()), float(a.max()))
 
@@ -204,3 +204,40 @@ def test_units_are_spelt_one_way_and_unnamed_values_are_not_called_density():
     assert v.units == "µm" and v.quantity == "value"
     assert Volume.from_array(np.zeros((3, 3, 3), np.int32), labels=True).quantity == "class"
     assert Volume.from_array(np.zeros((3, 3, 3)), name="T1").quantity == "T1"
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.int16])
+def test_an_array_of_another_dtype_is_converted_a_slab_at_a_time(monkeypatch, tmp_path, dtype):
+    """A float64 (or integer) array in memory is read through slabs: no float32 copy of it is
+    held, and checking it makes no whole-array temporaries (a 1024³ float64 array is 8 GiB:
+    its copy and the precision check's temporaries, 28 GiB more, did not fit 24 GiB)."""
+    import tracemalloc
+
+    import volplot.volume
+
+    monkeypatch.setattr(volplot.volume, "SLAB_BYTES", 2**17)  # 8 slabs of this array
+    a = (np.random.default_rng(2).random((64, 64, 64)) * 1000).astype(dtype)
+    rounded = dtype is np.float64
+    tracemalloc.start()
+    with pytest.warns(UserWarning, match="rounded") if rounded else warnings.catch_warnings():
+        v = Volume.from_array(a)
+    kept, peak = tracemalloc.get_traced_memory()
+    v.write_vdb(tmp_path / "a.vdb")
+    _, write_peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert kept < 0.05 * a.nbytes and peak < 0.75 * a.nbytes, (kept, peak, a.nbytes)
+    assert write_peak < 0.75 * a.nbytes, (write_peak, a.nbytes)
+    f32 = a.astype(np.float32)
+    assert v.data.dtype == np.float32 and v.value_range == (float(f32.min()), float(f32.max()))
+    back = volplot.read_vdb(tmp_path / "a.vdb").array()
+    np.testing.assert_array_equal(back, f32)
+    np.testing.assert_array_equal(v.array(), f32)
+
+
+def test_an_int32_array_is_a_label_map_only_when_asked(tmp_path):
+    """int32 data read lazily kept its dtype, and an int32 volume counts as labels: a memmap
+    of int32 values became a label map without labels=True."""
+    np.save(tmp_path / "a.npy", np.arange(8 * 8 * 8, dtype=np.int32).reshape(8, 8, 8))
+    for source in (np.load(tmp_path / "a.npy", mmap_mode="r"), np.load(tmp_path / "a.npy")):
+        assert not Volume.from_array(source).is_labels
+        assert Volume.from_array(source, labels=True).is_labels
