@@ -459,8 +459,9 @@ class _Scan:
             if max(abs(lo), abs(hi)) > np.finfo(np.float32).max:
                 raise VolumeError("float64 values exceed the float32 range (±3.4e38); "
                                   "rescale the data and record the factor in units")
-            loss = np.abs(vals - vals.astype(np.float32).astype(np.float64))
-            self.max_loss = max(self.max_loss, float(loss.max()))
+            loss = vals.astype(np.float32).astype(np.float64)
+            loss -= vals
+            self.max_loss = max(self.max_loss, float(np.abs(loss, out=loss).max()))
         # rounding to the grid dtype is monotonic: round the extremes
         self.lo = min(self.lo, float(np.asarray(lo).astype(target)))
         self.hi = max(self.hi, float(np.asarray(hi).astype(target)))
