@@ -16,7 +16,8 @@ from ..transfer import ALPHA_MAX
 from ..workers import Workers
 from . import preintegration
 from .geometry import CLIP_RAMP_VOXELS, clip_halfspaces, pixel_batches, slab
-from .sampling import corner_grid, lerp_rows, rows, sample_range, trilinear
+from .sampling import (corner_grid, corner_layout, lerp_rows, padded_values, rows,
+                       sample_range, trilinear)
 from .skipping import SHIFT, SkipGrid
 from .tables import field, label_fields, tables
 
@@ -44,10 +45,14 @@ class Raycaster:
         ud = getattr(tf, "unit_distance", None)
         self.unit_distance = float(ud) if ud is not None else float(volume.default_unit_distance)
         self.emission = None
+        self.background = 0.0 if getattr(volume, "is_labels", False) else float(
+            getattr(volume, "background", 0.0))
         if getattr(volume, "is_labels", False):
             data, self.emission, tf = label_fields(volume, tf, self.unit_distance)
-        else:
-            data = np.asarray(volume.array(), dtype=np.float32)
+            padded = padded_values(data.shape, [(0, data)])
+        else:  # the padded grid read a slab at a time; the data is its interior (a view)
+            padded = padded_values(volume.shape, volume.slabs(), self.background)
+            data = padded[tuple(slice(1, n + 1) for n in volume.shape)]
         self.mode = mode
         self.n = np.array(data.shape)
         self.spacing = np.asarray(volume.spacing, float)
@@ -57,7 +62,6 @@ class Raycaster:
             raise VolplotError(f"step must be positive, got {step!r}")
         self.tf = tf
         self.lighting = tuple(float(x) for x in lighting)
-        self.background = 0.0 if self.emission else float(getattr(volume, "background", 0.0))
         self.lo, self.hi = sample_range(data, self.background)
         self.lut_size = max(int(lut_size), 2)
         sigma, rgb, alpha = tables(tf, self.lo, self.hi, self.lut_size, self.unit_distance)
@@ -67,7 +71,7 @@ class Raycaster:
         with ThreadPoolExecutor(1) as pool:  # numpy frees the GIL in both builds' loops
             blocks = pool.submit(SkipGrid, data, sigma, self.lo, self.hi, self.background,
                                  self.origin, self.spacing) if skip else None
-            self.grid, self.strides = corner_grid(data, self.background)
+            self.grid, self.strides = corner_layout(padded)
             self.blocks = blocks.result() if skip else None
         self.lut = rows(sigma, *rgb.T)  # (4, n − 1): σ, r, g, b
         self.ramp = None

@@ -9,18 +9,31 @@ _QUAD_BYTES = 2**30  # largest grid stored as corner quads (16 bytes per padded 
 _PAIR_BYTES = 2**32  # largest stored as corner pairs (8 bytes); above, plain float32 (4)
 
 
-def corner_grid(data, background=0.0):
-    """Grid padded with the background (1 layer low, 2 high) and flattened so that one gather
-    fetches several trilinear corners: complex128 quads (v[j, k], v[j, k + 1], v[j + 1, k],
-    v[j + 1, k + 1]) of float32, two gathers per sample, up to ``_QUAD_BYTES``; then half
-    the memory as complex64 pairs (v[k], v[k + 1]), four gathers, up to ``_PAIR_BYTES``;
-    above that (1024³ and up) the padded float32 values themselves, eight gathers."""
-    n = np.array(data.shape)
+def padded_values(shape, slabs, background=0.0) -> np.ndarray:
+    """The values padded with the background (1 layer low, 2 high), float32, filled from
+    x-slabs ``(i0, block)`` (a lazy source is never read whole); its interior
+    ``[1:n + 1]`` per axis is the data."""
+    n = np.array(shape)
     padded = np.full(tuple(n + 3), background, np.float32)
-    padded[1:n[0] + 1, 1:n[1] + 1, 1:n[2] + 1] = data
+    for i0, block in slabs:
+        padded[1 + i0:1 + i0 + len(block), 1:n[1] + 1, 1:n[2] + 1] = block
+    return padded
+
+
+def corner_grid(data, background=0.0):
+    """:func:`corner_layout` of ``data`` padded with ``background``."""
+    return corner_layout(padded_values(data.shape, [(0, data)], background))
+
+
+def corner_layout(padded):
+    """A :func:`padded_values` grid flattened so that one gather fetches several trilinear
+    corners: complex128 quads (v[j, k], v[j, k + 1], v[j + 1, k], v[j + 1, k + 1]) of
+    float32, two gathers per sample, up to ``_QUAD_BYTES``; then half the memory as
+    complex64 pairs (v[k], v[k + 1]), four gathers, up to ``_PAIR_BYTES``; above that
+    (1024³ and up) the padded values themselves, eight gathers, in the same memory."""
     flat = padded.ravel()
-    sy = int(n[2] + 3)
-    strides = (int((n[1] + 3) * sy), sy)
+    sy = int(padded.shape[2])
+    strides = (int(padded.shape[1] * sy), sy)
     # np.empty, not np.zeros: numpy gives an empty array huge pages, and their fewer faults
     # make the copies below 2.5× faster (256³); only the corners past the end need zeros
     if 16 * flat.size <= _QUAD_BYTES:

@@ -398,3 +398,30 @@ def test_a_range_of_subnormal_width_renders_as_one_value(preintegrated):
                       preintegrated=preintegrated) for a in (tiny, np.zeros_like(tiny))]
     assert np.isfinite(images[0]).all()
     np.testing.assert_array_equal(images[0], images[1])
+
+
+class _Planes:
+    """A lazy float64 source that records how many x-planes each read takes."""
+
+    def __init__(self, a):
+        self.a, self.shape, self.dtype, self.reads = a, a.shape, a.dtype, []
+
+    def __getitem__(self, key):
+        block = self.a[key]
+        self.reads.append(block.shape[0] if block.ndim == 3 else 1)
+        return block
+
+
+def test_the_caster_reads_a_lazy_source_a_slab_at_a_time(monkeypatch):
+    """The caster's padded grid is filled from the volume's slabs (a lazy or float64 source
+    is not first copied whole to float32): the same image as from the array in memory."""
+    import volplot.volume
+
+    vol, cam = paper_volume(), paper_camera(40)
+    source = _Planes(vol.array().astype(np.float64))
+    lazy = volplot.Volume.from_array(source, spacing=vol.spacing, origin=vol.origin)
+    monkeypatch.setattr(volplot.volume, "SLAB_BYTES", 4 * 8 * vol.shape[1] * vol.shape[2])
+    source.reads.clear()
+    image = Raycaster(lazy, PAPER_TF).render(cam)
+    assert source.reads and max(source.reads) <= 8, source.reads
+    assert np.array_equal(image, raycast(vol, PAPER_TF, cam))
