@@ -46,8 +46,9 @@ class Volume:
     """A field on a regular grid plus what a plot needs to label it.
 
     ``data`` is float32 (or int32 for label volumes) indexed ``[x, y, z]``; it may be a
-    lazy slab source (a numpy memmap, zarr, h5py or dask array, or :class:`Converted` data of
-    another dtype) that is read one x-slab at a time when written. ``fields`` holds extra named grids of the same shape (for example
+    lazy slab source (a numpy memmap, zarr, h5py or dask array, or :class:`Converted` data
+    of another dtype) that is read one x-slab at a time when written. ``fields`` holds
+    extra named grids of the same shape (for example
     ``gradient_magnitude`` or a second quantity that drives colour), or of that shape
     plus a last axis of 3 (vector grids: a label map's class indicators, computed from the
     labels when read). ``background`` is the value of the field everywhere outside the

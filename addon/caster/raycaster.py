@@ -16,8 +16,15 @@ from ..transfer import ALPHA_MAX
 from ..workers import Workers
 from . import preintegration
 from .geometry import CLIP_RAMP_VOXELS, clip_halfspaces, pixel_batches, slab
-from .sampling import (corner_grid, corner_layout, lerp_rows, padded_values, rows,
-                       sample_range, trilinear)
+from .sampling import (
+    corner_grid,
+    corner_layout,
+    lerp_rows,
+    padded_values,
+    rows,
+    sample_range,
+    trilinear,
+)
 from .skipping import SHIFT, SkipGrid
 from .tables import field, label_fields, tables
 
