@@ -34,8 +34,9 @@ def corner_layout(padded):
     flat = padded.ravel()
     sy = int(padded.shape[2])
     strides = (int(padded.shape[1] * sy), sy)
-    # np.empty, not np.zeros: numpy gives an empty array huge pages, and their fewer faults
-    # make the copies below 2.5× faster (256³); only the corners past the end need zeros
+    # np.empty, not np.zeros: on Linux numpy asks for huge pages (madvise) for a large empty
+    # array, not a zeroed one, and the fewer page faults make the copies below 2.5× faster
+    # (256³); only the corners past the end need zeros
     if 16 * flat.size <= _QUAD_BYTES:
         quads = np.empty((flat.size, 4), np.float32)
         quads[flat.size - sy - 1:] = 0.0
