@@ -16,7 +16,7 @@ import resource
 import time
 import warnings
 
-import numpy as np
+from bench_dtypes import paper_array  # the same folder
 
 
 def _peak_gib() -> float:
@@ -27,10 +27,7 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=512)
     n = ap.parse_args(argv).size
-    x = np.linspace(-1, 1, n)
-    a = np.empty((n, n, n))
-    for i in range(n):
-        a[i] = x[i]**2 + x[:, None]**2 + x[None, :]**2 - x[i]**4 - x[:, None]**4 - x[None, :]**4
+    a = paper_array(n)
     import volplot
 
     warnings.simplefilter("ignore")  # float64 rounded to float32: expected

@@ -19,19 +19,26 @@ import subprocess
 import sys
 
 
-def _child(n: int, dtype: str, volume_only: bool) -> dict:
-    import resource
-    import time
-    import warnings
-
+def paper_array(n: int, dtype: str = "float64"):
+    """The paper's function at n³ points of [−1, 1]³ in ``dtype`` (× 100 for integers),
+    made one plane at a time, so that making it leaves no high-water mark above it."""
     import numpy as np
 
     x = np.linspace(-1, 1, n)
     a = np.empty((n, n, n), np.dtype(dtype))
     scale = 1.0 if a.dtype.kind == "f" else 100.0
-    for i in range(n):  # the paper's function, one plane at a time
+    for i in range(n):
         a[i] = scale * (x[i] ** 2 + x[:, None] ** 2 + x[None, :] ** 2
                         - x[i] ** 4 - x[:, None] ** 4 - x[None, :] ** 4)
+    return a
+
+
+def _child(n: int, dtype: str, volume_only: bool) -> dict:
+    import resource
+    import time
+    import warnings
+
+    a = paper_array(n, dtype)
     import volplot
 
     t = time.perf_counter()

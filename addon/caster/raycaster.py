@@ -52,12 +52,12 @@ class Raycaster:
         ud = getattr(tf, "unit_distance", None)
         self.unit_distance = float(ud) if ud is not None else float(volume.default_unit_distance)
         self.emission = None
-        self.background = 0.0 if getattr(volume, "is_labels", False) else float(
-            getattr(volume, "background", 0.0))
-        if getattr(volume, "is_labels", False):
+        if getattr(volume, "is_labels", False):  # σ and emission fields, 0 outside
+            self.background = 0.0
             data, self.emission, tf = label_fields(volume, tf, self.unit_distance)
             padded = padded_values(data.shape, [(0, data)])
         else:  # the padded grid read a slab at a time; the data is its interior (a view)
+            self.background = float(getattr(volume, "background", 0.0))
             padded = padded_values(volume.shape, volume.slabs(), self.background)
             data = padded[tuple(slice(1, n + 1) for n in volume.shape)]
         self.mode = mode
