@@ -19,7 +19,8 @@ import bpy
 from .atomic import incomplete, replacing
 from .errors import SceneError, WriteError
 from .file_checks import check_vdb
-from .scene import PROP_KEY, grid_path
+from .node_tree import PROP_KEY
+from .scene import grid_path
 
 _ZSTD = b"\x28\xb5\x2f\xfd"
 

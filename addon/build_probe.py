@@ -67,7 +67,8 @@ def _probe() -> float:
     from .camera import Camera
     from .cycles import render
     from .plotting import scratch
-    from .scene import add_to_scene, cache_dir, content_hash, new_scene, set_camera
+    from .scene import add_to_scene, cache_dir, content_hash, new_scene
+    from .scene_camera import set_camera
     from .transfer import TransferFunction
 
     tf = TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity="linear",

@@ -23,18 +23,13 @@ from .atomic import replacing
 from .build_probe import require_grid_volumes
 from .errors import RenderError, WriteError
 from .file_checks import check_image
+from .node_tree import PROP_KEY
 from .pixel_filter import downsample
 from .progress import render_samples
 from .quiet import quiet
 from .render_settings import PIXEL_CENTRE_WIDTH, RenderSettings
-from .scene import (
-    PROP_KEY,
-    apply_settings,
-    check_grid_binding,
-    refresh_culling,
-    use_background,
-    warn_visible_background,
-)
+from .scene import check_grid_binding, refresh_culling, warn_visible_background
+from .scene_settings import apply_settings, use_background
 from .scene_state import borrowed
 
 _FORMATS = {".png": "PNG", ".exr": "OPEN_EXR", ".tif": "TIFF", ".tiff": "TIFF"}
@@ -66,7 +61,7 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
         _make_folder(path)
     settings = _resolve(settings, resolution, samples, changes)
     if scene.camera is None:
-        raise RenderError("the scene has no camera; call volplot.scene.set_camera first")
+        raise RenderError("the scene has no camera; call volplot.scene_camera.set_camera first")
     for obj in scene.objects:
         if obj.type == "VOLUME":
             if PROP_KEY in obj:

@@ -1,6 +1,6 @@
 """The volplot material as data: nodes and links, built from a TransferFunction.
 
-No bpy here: ``material_spec`` describes the node tree (scene.build_tree turns it into
+No bpy here: ``material_spec`` describes the node tree (node_tree.build_tree turns it into
 nodes), so the recipe can be read and tested on its own. The model, per design.md:
 grid value s → t = (s − vmin)/(vmax − vmin) → Color Ramp c(t) and opacity ramp α(t) →
 σ = −ln(1 − α)/unit_distance, then
@@ -73,7 +73,7 @@ def colour_ramp_name(piece: int) -> str:
 def _colour_chain(colour_t, ramps: int) -> tuple[list, list, tuple]:
     """Nodes of ``ramps`` chained colour ramps on the input ``colour_t``: ramp p reads its
     part [b_p, b_p+1] of the input through a clamped Map Range (``color.piece{p}``, filled
-    by scene.build_material), and a Mix takes ramp p's colour where the input exceeds b_p.
+    by node_tree.build_material), and a Mix takes ramp p's colour where the input exceeds b_p.
     Returns (nodes, links, colour output)."""
     if ramps == 1:
         return [dict(name="color_ramp", type="ShaderNodeValToRGB", label="Colour c(t)",

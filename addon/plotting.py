@@ -27,25 +27,18 @@ from .errors import SceneError, VolumeError
 from .framing import frame as frame_view
 from .framing import frame_views
 from .look import default_transfer_function
+from .node_tree import PROP_KEY, cycles_transfer, read_clips, read_material, read_mode
 from .render_settings import preset as preset_settings
 from .scene import (
-    PROP_KEY,
     SKIN_WARNING,
-    add_key_light,
     add_to_scene,
-    camera_frame,
     check_clip_box,
     check_clip_planes,
-    cycles_transfer,
     grid_path,
     new_scene,
-    read_camera,
-    read_clips,
-    read_material,
-    read_mode,
-    set_camera,
     with_required_fields,
 )
+from .scene_camera import add_key_light, camera_frame, read_camera, set_camera
 from .scene_state import shown_alone
 from .transfer import TransferFunction
 from .volume import Volume, as_volume

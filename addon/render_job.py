@@ -135,7 +135,7 @@ def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check
     from .figure.layout import Panel
     from .framing import visible_bounds
     from .plotting import plot, scratch
-    from .scene import set_camera
+    from .scene_camera import set_camera
 
     own = {**FIGURE_DEFAULTS, **(recipe.figure or {})}
     cameras = [Camera(**_camera_args(c)) for c in own.get("panels") or []] \

@@ -44,7 +44,7 @@ class RenderSettings:
     biased: bool = True
     step_rate: float = 1.0
     volume_bounces: int = 0  # scattering events (lit figures); plots need none
-    resolution: tuple[int, int] | None = None  # None: the camera's (see scene.camera_frame)
+    resolution: tuple[int, int] | None = None  # None: the camera's (see scene_camera.camera_frame)
     max_side: int | None = None  # scale the camera's resolution down to this longest side
     threads: int | None = None  # None: all cores
     device: str | None = None  # CPU | GPU; None: the scene's (the user's choice)

@@ -14,16 +14,9 @@ from functools import lru_cache
 import numpy as np
 
 from . import data_summary
-from .scene import (
-    PROP_KEY,
-    add_key_light,
-    add_to_scene,
-    grid_path,
-    plot_info,
-    read_clips,
-    read_material,
-    read_mode,
-)
+from .node_tree import PROP_KEY, read_clips, read_material, read_mode
+from .scene import add_to_scene, grid_path, plot_info
+from .scene_camera import add_key_light
 
 #: Custom property of a volplot volume object: its volplot.data_summary (JSON).
 SUMMARY_KEY = "volplot_summary"

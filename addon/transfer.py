@@ -432,7 +432,7 @@ class TransferFunction:
         samples). ``window`` is where t ∈ [0, 1] lies on that input (RampSpec.window);
         samples outside it hold the end values, as a Color Ramp does past its stops.
         ``color_splits``: where on that input chained colour ramps meet (each is sampled
-        evenly over its own part; scene.colour_splits reads them from a material).
+        evenly over its own part; node_tree.colour_splits reads them from a material).
 
         >>> tf = TransferFunction.from_colormap("viridis", vmin=0, vmax=1)
         >>> len(tf.tabulated().color_positions)

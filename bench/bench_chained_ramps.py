@@ -22,7 +22,7 @@ def main() -> None:
     import bpy
 
     import volplot
-    from volplot.scene import colour_splits
+    from volplot.node_tree import colour_splits
 
     bpy.ops.wm.read_factory_settings(use_empty=True)  # no default cube in the renders
 

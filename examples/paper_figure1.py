@@ -19,7 +19,7 @@ import volplot
 from volplot.figure.colorbar import draw_colorbar
 from volplot.figure.layout import display_image, save, width_inches
 from volplot.look import default_transfer_function
-from volplot.scene import add_key_light
+from volplot.scene_camera import add_key_light
 from volplot.transfer import TransferFunction
 
 FUNCTION = "x**2 + y**2 + z**2 - x**4 - y**4 - z**4"

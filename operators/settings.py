@@ -21,8 +21,8 @@ from bpy.props import (
 from ..addon import retune, tf_settings
 from ..addon.colormaps import colormap_names
 from ..addon.errors import VolplotError
+from ..addon.node_tree import PROP_KEY, read_clips, read_material
 from ..addon.presets import PRESETS as CT_PRESETS
-from ..addon.scene import PROP_KEY, read_clips, read_material
 
 _SOURCES = [("colormap", "Colormap", "A colormap with an opacity curve"),
             ("preset", "Preset", "A CT preset (Hounsfield units)"),

@@ -7,7 +7,8 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from .. import addon as volplot
 from ..addon import data_summary, look, retune
-from ..addon.scene import apply_settings, read_material
+from ..addon.node_tree import read_material
+from ..addon.scene_settings import apply_settings
 from ..addon.transfer import TransferFunction
 from . import settings
 from .common import active_plot, guarded, redraw

@@ -7,7 +7,7 @@ import numpy as np
 
 from ..addon import colormaps, histogram_image, retune
 from ..addon.errors import VolplotError
-from ..addon.scene import read_material
+from ..addon.node_tree import read_material
 
 HISTOGRAM_SIZE = (240, 200)  # near square: Blender draws previews in square buttons
 SWATCH_SIZE = (128, 16)

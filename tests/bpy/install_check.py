@@ -31,7 +31,9 @@ settings.resolution, settings.opacity_from, settings.cmap = 24, 60.0, "magma"
 settings.opacity = "linear"  # culls exactly (the ramp fit of t³ is not exactly 0)
 facts["add_expression"] = list(bpy.ops.volplot.add_expression())
 obj = bpy.data.objects.get("density")
-tf = volplot.scene.read_material(obj.data.materials[0])[0] if obj else None
+from volplot.node_tree import read_material  # noqa: E402
+
+tf = read_material(obj.data.materials[0])[0] if obj else None
 facts["ui_plot_alpha_at_vmin"] = None if tf is None else float(tf.evaluate(tf.vmin)[1])
 facts["ui_plot_alpha_at_vmax"] = None if tf is None else float(tf.evaluate(tf.vmax)[1])
 meta = json.loads(obj["volplot"])

@@ -9,8 +9,9 @@ import pytest
 
 import volplot
 from volplot.metrics import compare
+from volplot.node_tree import build_material, read_material
 from volplot.plotting import Plot, plot
-from volplot.scene import build_material, culling_guard, read_material
+from volplot.scene import culling_guard
 from volplot.transfer import TransferFunction
 
 RES = (64, 64)

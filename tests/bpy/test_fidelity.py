@@ -13,9 +13,9 @@ import volplot
 from volplot import compat
 from volplot.colorspace import linear_to_srgb
 from volplot.metrics import compare, save_comparison
+from volplot.node_tree import read_material
 from volplot.plotting import plot
 from volplot.presets import ct_chest
-from volplot.scene import read_material
 from volplot.transfer import TransferFunction
 
 RES = (64, 64)

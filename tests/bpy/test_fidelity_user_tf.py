@@ -9,7 +9,8 @@ import volplot
 from volplot.caster import Raycaster
 from volplot.colorspace import linear_to_srgb
 from volplot.metrics import save_comparison
-from volplot.scene import colour_splits, ramp_window, read_camera, read_material
+from volplot.node_tree import colour_splits, ramp_window, read_material
+from volplot.scene_camera import read_camera
 from volplot.transfer import TransferFunction
 
 PAPER = "x**2 + y**2 + z**2 - x**4 - y**4 - z**4"

@@ -64,7 +64,7 @@ def _import(bpy, path: Path, **props) -> dict:
 def _colour_errors(bpy, name: str) -> dict:
     """Largest difference of the material's read-back colours from two colormaps."""
     import volplot
-    from volplot.scene import read_material
+    from volplot.node_tree import read_material
 
     tf, _, _ = read_material(bpy.data.objects[name].data.materials[0])
     s = np.linspace(tf.vmin, tf.vmax, 9)

@@ -6,7 +6,7 @@ import pytest
 
 import volplot
 from volplot.metrics import compare
-from volplot.scene import read_material
+from volplot.node_tree import read_material
 from volplot.transfer import TransferFunction
 
 

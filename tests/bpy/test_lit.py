@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 import volplot
-from volplot.scene import read_material
+from volplot.node_tree import read_material
+from volplot.scene_camera import add_key_light
 from volplot.transfer import TransferFunction
 
 
@@ -34,7 +35,7 @@ def test_emission_plot_is_symmetric_under_the_same_light(empty_scene):
     p = volplot.plot("exp(-(x*x + y*y + z*z) * 6)", bounds=((-1, 1),) * 3,
                      shape=(32, 32, 32), cmap=tf, view="+z", projection="ORTHO",
                      resolution=(48, 48))
-    volplot.scene.add_key_light((-1.0, 0.0, 0.0))
+    add_key_light((-1.0, 0.0, 0.0))
     img = p.render("check").rgba[..., :3].mean(axis=2)
     np.testing.assert_allclose(img[18:30, 28:40].mean(), img[18:30, 8:20].mean(), rtol=1e-3)
 

@@ -10,7 +10,8 @@ from mathutils import Vector
 import volplot
 from volplot import compat
 from volplot.camera import Camera, turntable
-from volplot.scene import add_to_scene, read_camera, set_camera
+from volplot.scene import add_to_scene
+from volplot.scene_camera import read_camera, set_camera
 from volplot.transfer import TransferFunction
 
 SPACING, ORIGIN, SHAPE, VOXEL = (0.7, 0.7, 1.1), (1.0, 2.0, 3.0), (12, 14, 10), (5, 9, 3)

@@ -13,16 +13,11 @@ from volplot.camera import Camera
 from volplot.colorspace import linear_to_srgb
 from volplot.cycles import render
 from volplot.errors import RenderError, SceneError
+from volplot.node_tree import build_material, read_clips, read_material
 from volplot.render_settings import PRESETS
-from volplot.scene import (
-    add_to_scene,
-    apply_settings,
-    build_material,
-    check_grid_binding,
-    read_clips,
-    read_material,
-    set_camera,
-)
+from volplot.scene import add_to_scene, check_grid_binding
+from volplot.scene_camera import set_camera
+from volplot.scene_settings import apply_settings
 from volplot.transfer import TransferFunction
 
 F32 = 1e-6  # node sockets and ramp stops store float32
@@ -86,7 +81,7 @@ def test_chained_colour_ramps_are_read_back_and_edited(empty_scene, name):
     """A map one Color Ramp cannot hold (ncar: a rainbow; topo: a steep sea-level segment)
     gets chained ramps: read back as the fitted stops, each ramp's edits seen where its
     part of the range lies, and the splits Cycles' tables follow."""
-    from volplot.scene import colour_splits, cycles_transfer, ramp_window
+    from volplot.node_tree import colour_splits, cycles_transfer, ramp_window
 
     tf = TransferFunction.from_colormap(name, vmin=-2, vmax=3, opacity="linear")
     spec = tf.to_ramps()
@@ -277,7 +272,7 @@ def test_grids_named_as_blenders_own_attributes_still_render(empty_scene):
     """A grid named "v" (a velocity), "N" or "uv" rendered black: Blender reads those names
     as its own attributes. volplot writes them as NAME_grid, for the data grid and a
     colour field alike; every reserved name renders as the reference caster does."""
-    from volplot.scene import RESERVED_GRID_NAMES
+    from volplot.grid_names import RESERVED_GRID_NAMES
 
     a = blob(12).array()
     gray = TransferFunction.from_colormap("gray", vmin=0, vmax=1, opacity="linear",

@@ -61,7 +61,7 @@ def imported(folder, **props):
 
 
 def tf_of(ext, obj):
-    tf, ud, _ = lib(ext, "scene").read_material(obj.data.materials[0])
+    tf, ud, _ = lib(ext, "node_tree").read_material(obj.data.materials[0])
     return tf, ud
 
 
@@ -280,7 +280,7 @@ def test_save_and_load_transfer_function(ext, scene, tmp_path):
 
 # ----------------------------------------------------------------- clipping and look
 def test_clip_box_and_movable_clip_planes(ext, scene, tmp_path):
-    read_clips = lib(ext, "scene").read_clips
+    read_clips = lib(ext, "node_tree").read_clips
     obj = imported(tmp_path)
     s = obj.volplot_settings
     lo, hi = np.array(json.loads(obj["volplot_summary"])["bounds"])
@@ -321,7 +321,7 @@ def test_frame_camera_keeps_the_plots_frame(ext, scene, tmp_path):
 def test_lit_mode_and_background(ext, scene, tmp_path):
     obj = imported(tmp_path)
     obj.volplot_settings.mode = "lit"
-    assert lib(ext, "scene").read_mode(obj.data.materials[0]) == "lit"
+    assert lib(ext, "node_tree").read_mode(obj.data.materials[0]) == "lit"
     assert any(o.get("volplot_role") == "key light" for o in scene.objects)
     assert not bpy.ops.volplot.check_render.poll()
     obj.volplot_settings.mode = "emission"

@@ -6,7 +6,8 @@ import numpy as np
 import volplot
 from volplot.camera import Camera
 from volplot.cycles import render
-from volplot.scene import add_to_scene, set_camera
+from volplot.scene import add_to_scene
+from volplot.scene_camera import set_camera
 from volplot.transfer import TransferFunction
 
 COLOUR = np.array([0.8, 0.4, 0.1])  # linear RGB
