@@ -151,9 +151,10 @@ def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check
     with scratch():  # a scene of the job's own, removed afterwards
         # its own name: Cycles' sampling depends on the volume data-block's name, which
         # Blender suffixes when the file holds another of that name (the user's plot)
+        # fit="grid": the plot's own framing is not used (each panel sets its camera)
         p = plot(volume, cmap=tf, resolution=cameras[0].resolution, empty=True,
                  unit_distance=tf.unit_distance, clip_planes=planes, clip_box=clip_box,
-                 name=SCRATCH_NAME)
+                 name=SCRATCH_NAME, fit="grid")
         with render_series(p.scene, settings.background):  # the grid loaded once
             for k, camera in enumerate(cameras):
                 set_camera(camera, p.scene)
@@ -167,7 +168,9 @@ def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check
                     value_units=str(volume.provenance.get("value_units") or ""),
                     value_range=volume.value_range, names=names,
                     title=titles[k] if k < len(titles) else ""))
-        if check:
+        if check:  # of the first panel, whichever camera rendered last
+            set_camera(cameras[0], p.scene)
+            p.camera = cameras[0]
             comparison = p.check(tolerance=tolerance)
     return panels, seconds, comparison
 

@@ -135,6 +135,37 @@ def test_three_views_in_one_command_and_their_remake(nifti):
     np.testing.assert_array_equal(np.asarray(Image.open(again)), first)
 
 
+def test_a_checked_figure_checks_its_first_panel(empty_scene, tmp_path, monkeypatch):
+    """render_job.run(check=True) compares the first panel with the reference, as its
+    docstring says, although the last panel's camera rendered last."""
+    import volplot
+    from volplot import render_job
+    from volplot.camera import Camera
+    from volplot.plotting import Plot
+    from volplot.render_settings import preset
+    from volplot.scene_camera import read_camera
+    from volplot.transfer import TransferFunction
+
+    checked = []
+    check_images = Plot.check_images
+
+    def spy(self, *args, **kwargs):
+        checked.append(read_camera(self.scene))
+        return check_images(self, *args, **kwargs)
+
+    monkeypatch.setattr(Plot, "check_images", spy)
+    v = volplot.Volume.from_expression("exp(-4*(x*x + 2*y*y + 3*z*z))", ((-1, 1),) * 3,
+                                       (20, 20, 20))
+    tf = TransferFunction.from_colormap("viridis", data=v.array(), opacity="linear",
+                                        opacity_from="30%")
+    cameras = Camera.frame_views(v.bounds, ["+x", "+z"], projection="ORTHO",
+                                 resolution=(32, 32))
+    recipe = render_job.recipe_for(None, v, tf, cameras, preset("check"), {}, tmp_path)
+    result = render_job.run(recipe, tmp_path / "f.png", volume=v, check=True)
+    assert len(checked) == 1 and result.check.rmse < 1e-3
+    np.testing.assert_allclose(checked[0].forward, cameras[0].forward, atol=1e-6)
+
+
 def test_plot_figure_in_one_call_leaves_the_scene_alone(empty_scene, tmp_path):
     import bpy
 
