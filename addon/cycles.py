@@ -87,7 +87,8 @@ def render(settings: RenderSettings | str = "check", scene=None, resolution=None
             rgba = series.read() if series else read_exr(exr)
             if k > 1:
                 rgba = downsample(rgba, k, settings.pixel_filter, settings.filter_width)
-            files = [_save(scene, settings, p, rgba, from_array=k > 1) for p in paths]
+            files = [_save(scene, settings, p, rgba, from_array=k > 1, series=series)
+                     for p in paths]
     finally:
         if series is None:
             shutil.rmtree(tmpdir, ignore_errors=True)
@@ -102,10 +103,19 @@ class _Series:
 
     folder: Path
     image: object
+    #: The float image a supersampled render is saved through (scaled and refilled).
+    canvas: object
 
     def read(self) -> np.ndarray:
         self.image.reload()
         return _pixels(self.image)
+
+    def holding(self, rgba):
+        """The canvas holding ``rgba``."""
+        h, w = rgba.shape[:2]
+        if tuple(self.canvas.size) != (w, h):
+            self.canvas.scale(w, h)
+        return _fill(self.canvas, rgba)
 
 
 #: The open render series, by scene (its pointer).
@@ -118,7 +128,8 @@ def render_series(scene, background=(0.0, 0.0, 0.0)):
     step (a check's pilots and its render, a figure's views): Cycles keeps its scene between
     them (persistent data) instead of loading every grid again for each (512³: 0.8 s a
     render), and frees it when the block ends, which leaves the scene's settings as they
-    were. Renders into files (``paths``) still add data-blocks, and so still reload."""
+    were. A supersampled render saved to a file goes through one canvas image of the
+    series, not a new one each time."""
     key = scene.as_pointer()
     if key in _SERIES:  # inside another series of the same scene: that one serves
         yield scene
@@ -127,15 +138,17 @@ def render_series(scene, background=(0.0, 0.0, 0.0)):
     image = bpy.data.images.new("volplot render series", 4, 4, alpha=True, float_buffer=True)
     image.source, image.filepath = "FILE", str(folder / "render.exr")  # before any render
     image.alpha_mode = "PREMUL"  # as Blender loads an EXR (read_exr): Cycles' own pixels
+    canvas = _new_canvas(4, 4)
     try:
         with borrowed(scene):
             scene.render.use_persistent_data = True
             use_background(scene, background)
-            _SERIES[key] = _Series(folder, image)
+            _SERIES[key] = _Series(folder, image, canvas)
             yield scene
     finally:
         _SERIES.pop(key, None)
         bpy.data.images.remove(image)
+        bpy.data.images.remove(canvas)
         shutil.rmtree(folder, ignore_errors=True)
 
 
@@ -184,15 +197,20 @@ def _supersample(scene, settings: RenderSettings) -> int:
     return k
 
 
-def _save(scene, settings: RenderSettings, path: Path, rgba, from_array: bool) -> Path:
+def _save(scene, settings: RenderSettings, path: Path, rgba, from_array: bool,
+          series: _Series | None = None) -> Path:
     """Write the render to ``path`` (format from the suffix) via a temporary file that must
     hold a whole image of the render's size before it replaces ``path``: Blender's Render
-    Result, or (``from_array``) the float image ``rgba`` through the same colour management."""
+    Result, or (``from_array``) the float image ``rgba`` through the same colour management
+    (in a ``series``, its canvas)."""
     fmt = _format(path)
     depth = "32" if fmt == "OPEN_EXR" else ("16" if settings.color_depth == "16" else "8")
     _set_output(scene, fmt, depth)
     h, w = rgba.shape[:2]
-    image = _image_of(rgba) if from_array else bpy.data.images["Render Result"]
+    if not from_array:
+        image = bpy.data.images["Render Result"]
+    else:
+        image = series.holding(rgba) if series else _fill(_new_canvas(w, h), rgba)
     try:
         with replacing(path, check=lambda tmp: check_image(tmp, w, h)) as tmp:
             try:
@@ -200,7 +218,7 @@ def _save(scene, settings: RenderSettings, path: Path, rgba, from_array: bool) -
             except RuntimeError as exc:  # Blender's own report of a failed save
                 raise WriteError(f"could not write {path}: {exc}") from None
     finally:
-        if from_array:
+        if from_array and series is None:
             bpy.data.images.remove(image)
     return path
 
@@ -215,10 +233,13 @@ def _make_folder(path: Path) -> None:
                          f"({exc.strerror or exc}); choose another path") from None
 
 
-def _image_of(rgba):
-    """A float image data-block holding ``rgba`` (row 0 at the top), scene-linear."""
-    h, w = rgba.shape[:2]
-    image = bpy.data.images.new("volplot supersampled", w, h, alpha=True, float_buffer=True)
+def _new_canvas(w: int, h: int):
+    """A float image data-block of w × h pixels, scene-linear."""
+    return bpy.data.images.new("volplot supersampled", w, h, alpha=True, float_buffer=True)
+
+
+def _fill(image, rgba):
+    """``image`` (of rgba's size) holding ``rgba`` (row 0 at the top)."""
     image.pixels.foreach_set(np.ascontiguousarray(rgba[::-1], np.float32).ravel())
     return image
 

@@ -10,6 +10,8 @@ carry the recipe in a text chunk.
 
 from __future__ import annotations
 
+import json
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -62,8 +64,46 @@ def is_figure(output: Path, figure: dict) -> bool:
 SCRATCH_NAME = "volplot job"
 
 
+class WarmPlot:
+    """The scratch plot of the last job, kept for the next job when that one differs only
+    in its cameras (the frames of a turntable or a camera path): the scene, the grid and
+    Cycles' data stay loaded instead of being made again for every frame. A job of another
+    volume, transfer function, clipping or background replaces it; :meth:`close` (or the
+    end of a ``with`` block) removes it with everything it made, and so does any error
+    while it serves a job."""
+
+    def __init__(self):
+        self._key, self._stack, self._made = None, None, None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self) -> None:
+        stack, self._key, self._stack, self._made = self._stack, None, None, None
+        if stack is not None:
+            stack.close()
+
+    @contextmanager
+    def plot(self, key, make):
+        """What the context manager ``make()`` yields, made once while ``key`` stays."""
+        if key != self._key:
+            self.close()
+            with ExitStack() as stack:
+                made = stack.enter_context(make())
+                self._key, self._stack, self._made = key, stack.pop_all(), made
+        try:
+            yield self._made
+        except BaseException:
+            self.close()
+            raise
+
+
 def run(recipe: provenance.Recipe, output, volume=None, check: bool = False,
-        sidecar_folder=None, volumes=None, tolerance: float = TOLERANCE) -> JobResult:
+        sidecar_folder=None, volumes=None, tolerance: float = TOLERANCE,
+        warm: WarmPlot | None = None) -> JobResult:
     """Make ``output`` from ``recipe`` (``volume``: the input already read, else it is read
     from the recipe's input, found from ``sidecar_folder``, default the output's folder).
 
@@ -71,7 +111,9 @@ def run(recipe: provenance.Recipe, output, volume=None, check: bool = False,
     same plot; ``recipe.figure["panel_recipes"]`` (recipe dicts) adds panels of other
     inputs or transfer functions, each plotted in its own scratch scene (``volumes``: their
     volumes already read, in order). ``check`` compares the first panel with the reference
-    caster, its steps chosen for ``tolerance`` (volplot.check_step).
+    caster, its steps chosen for ``tolerance`` (volplot.check_step). ``warm`` keeps the
+    plot for the next job of the same volume (a series of frames; not with ``check`` or
+    panels of other inputs, whose plots end with the job).
     """
     output = Path(output)
     folder = sidecar_folder or output.parent
@@ -87,7 +129,8 @@ def run(recipe: provenance.Recipe, output, volume=None, check: bool = False,
     for k, (r, vol) in enumerate(sources):
         vol = vol if vol is not None else load_input(r, folder)
         part, time, checked = _render_panels(r, vol, output, figure, bare=not _as_figure(
-            output, figure, recipe, extra), check=check and k == 0, tolerance=tolerance)
+            output, figure, recipe, extra), check=check and k == 0, tolerance=tolerance,
+            warm=None if check or extra else warm)
         panels += part
         seconds += time
         comparison = comparison or checked
@@ -127,52 +170,91 @@ def panel_camera(camera, image, bounds):
 
 
 def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check: bool,
-                   tolerance: float):
+                   tolerance: float, warm: WarmPlot | None = None):
     """Render one recipe's panels (its camera, or the cameras of ``figure["panels"]`` for
-    the first recipe) in a scratch scene; returns ([Panel], seconds, comparison)."""
+    the first recipe) in a scratch scene (``warm``'s, when given); returns ([Panel],
+    seconds, comparison)."""
     from .camera import Camera
     from .cycles import render_series
-    from .figure.layout import Panel
-    from .framing import visible_bounds
-    from .plotting import plot, scratch
-    from .scene_camera import set_camera
 
     own = {**FIGURE_DEFAULTS, **(recipe.figure or {})}
     cameras = [Camera(**_camera_args(c)) for c in own.get("panels") or []] \
         or [recipe.to_camera()]
     tf, settings = recipe.transfer(), recipe.settings()
     planes, clip_box = clip_planes(own["clip_planes"]), own["clip_box"]
+    args = volume, tf, planes, clip_box, cameras[0].resolution
+    if warm is not None:
+        key = (id(volume), json.dumps([recipe.transfer_function, own["clip_planes"],
+                                       clip_box, settings.background,
+                                       cameras[0].resolution], default=str))
+        with warm.plot(key, lambda: _plot_in_series(*args, settings.background)) as made:
+            return (*_render_cameras(*made, cameras, tf, volume, output, own, bare,
+                                     settings), None)
+    with _scratch_plot(*args) as made:
+        with render_series(made[0].scene, settings.background):  # the grid loaded once
+            panels, seconds = _render_cameras(*made, cameras, tf, volume, output, own, bare,
+                                              settings)
+        comparison = None
+        if check:  # of the first panel, whichever camera rendered last
+            from .scene_camera import set_camera
+
+            set_camera(cameras[0], made[0].scene)
+            made[0].camera = cameras[0]
+            comparison = made[0].check(tolerance=tolerance)
+    return panels, seconds, comparison
+
+
+@contextmanager
+def _scratch_plot(volume, tf, planes, clip_box, resolution):
+    """(plot, bounds its views frame) in a scene of its own, removed afterwards."""
+    from .framing import visible_bounds
+    from .plotting import plot, scratch
+
     box = visible_bounds(volume, tf, planes, clip_box)[0]
     bounds = (tuple(np.maximum(box[0], volume.bounds[0])),  # what the views frame
               tuple(np.minimum(box[1], volume.bounds[1])))
-    titles = list(own.get("titles") or [])
-    names = class_names(own.get("names"))
-    panels, seconds, comparison = [], 0.0, None
-    with scratch():  # a scene of the job's own, removed afterwards
+    with scratch():
         # its own name: Cycles' sampling depends on the volume data-block's name, which
-        # Blender suffixes when the file holds another of that name (the user's plot)
+        # Blender suffixes when the file holds another of that name (the user's plot);
         # fit="grid": the plot's own framing is not used (each panel sets its camera)
-        p = plot(volume, cmap=tf, resolution=cameras[0].resolution, empty=True,
+        p = plot(volume, cmap=tf, resolution=resolution, empty=True,
                  unit_distance=tf.unit_distance, clip_planes=planes, clip_box=clip_box,
                  name=SCRATCH_NAME, fit="grid")
-        with render_series(p.scene, settings.background):  # the grid loaded once
-            for k, camera in enumerate(cameras):
-                set_camera(camera, p.scene)
-                p.camera = camera
-                result = p.render(settings, path=output if bare else None)
-                seconds += result.seconds
-                panels.append(Panel(
-                    result.rgba, panel_camera(camera, result.rgba, bounds), tf, bounds=bounds,
-                    units=volume.length_units,
-                    label=own["label"] or tf.color_field or volume.quantity, space=own["space"],
-                    value_units=str(volume.provenance.get("value_units") or ""),
-                    value_range=volume.value_range, names=names,
-                    title=titles[k] if k < len(titles) else ""))
-        if check:  # of the first panel, whichever camera rendered last
-            set_camera(cameras[0], p.scene)
-            p.camera = cameras[0]
-            comparison = p.check(tolerance=tolerance)
-    return panels, seconds, comparison
+        yield p, bounds
+
+
+@contextmanager
+def _plot_in_series(volume, tf, planes, clip_box, resolution, background):
+    """:func:`_scratch_plot` with its render series open (volplot.cycles.render_series)."""
+    from .cycles import render_series
+
+    with _scratch_plot(volume, tf, planes, clip_box, resolution) as (p, bounds), \
+            render_series(p.scene, background):
+        yield p, bounds
+
+
+def _render_cameras(p, bounds, cameras, tf, volume, output: Path, own: dict, bare: bool,
+                    settings):
+    """Each camera's render of the plot ``p`` as a figure Panel; returns (panels, seconds)."""
+    from .figure.layout import Panel
+    from .scene_camera import set_camera
+
+    titles = list(own.get("titles") or [])
+    names = class_names(own.get("names"))
+    panels, seconds = [], 0.0
+    for k, camera in enumerate(cameras):
+        set_camera(camera, p.scene)
+        p.camera = camera
+        result = p.render(settings, path=output if bare else None)
+        seconds += result.seconds
+        panels.append(Panel(
+            result.rgba, panel_camera(camera, result.rgba, bounds), tf, bounds=bounds,
+            units=volume.length_units,
+            label=own["label"] or tf.color_field or volume.quantity, space=own["space"],
+            value_units=str(volume.provenance.get("value_units") or ""),
+            value_range=volume.value_range, names=names,
+            title=titles[k] if k < len(titles) else ""))
+    return panels, seconds
 
 
 def class_names(names) -> dict | None:

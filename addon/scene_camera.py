@@ -59,7 +59,8 @@ def set_camera(camera, scene=None, name: str = "volplot camera"):
     obj.matrix_world = blender_matrix(camera.matrix_world())
     w, h = (int(v) for v in camera.resolution)
     obj[FRAME_KEY] = [w, h, float(camera.pixel_aspect)]
-    scene.camera = obj
+    if scene.camera != obj:  # setting it, even to itself, makes Cycles load every grid again
+        scene.camera = obj
     return obj
 
 

@@ -112,18 +112,20 @@ def _remove_leftovers(output: str) -> None:
 
 
 def _in_process(jobs, pending, retries, report, b) -> None:
+    from ..render_job import WarmPlot
     from .worker import render
 
-    for k in pending:
-        for attempt in range(retries + 1):
-            try:
-                _record(report, k, render(jobs[k]))
-                break
-            except Exception as exc:  # a frame's failure is reported, the run goes on
-                if attempt == retries:
-                    report.failed[k] = _reason(exc, retries)
-        b.update(1)
-        b.set_postfix_str(_status(report, 0))
+    with WarmPlot() as warm:  # a turntable's frames share one plot, removed at the end
+        for k in pending:
+            for attempt in range(retries + 1):
+                try:
+                    _record(report, k, render(jobs[k], warm=warm))
+                    break
+                except Exception as exc:  # a frame's failure is reported, the run goes on
+                    if attempt == retries:
+                        report.failed[k] = _reason(exc, retries)
+            b.update(1)
+            b.set_postfix_str(_status(report, 0))
 
 
 def _in_blender_app() -> bool:

@@ -1,7 +1,8 @@
 """What a frame worker process runs: one job at a time, each in a scene of its own that is
 removed with everything it made (render_job.run), with Cycles' threads set so that the
 workers on one machine share its cores; the inputs it read are kept for the worker's next
-jobs (a time series' 4-D file is read once per worker).
+jobs (a time series' 4-D file is read once per worker), and so is the last job's plot for a
+next job that differs only in its camera (render_job.WarmPlot: a turntable's frames).
 
 bpy holds one scene per process and is not thread-safe, so jobs in one process run one after
 the other whatever the worker's thread count. Blender keeps every grid file it rendered
@@ -32,6 +33,8 @@ _LOCK = threading.Lock()
 _PINNED = False
 #: This worker's resident MiB after its first job.
 _BASELINE = None
+#: The plot this worker keeps between jobs (render_job.WarmPlot), made at its first job.
+_WARM = None
 #: Whether this worker has asked for a fresh process (once: it is paused until then).
 _RESTARTING = False
 
@@ -46,7 +49,7 @@ def run(job: dict, workers_by_host: dict | None = None) -> dict:
     here = max(1, (workers_by_host or {}).get(get_worker().address.rsplit(":", 1)[0], 1))
     threads = cores() if _PINNED else max(1, cores() // here)
     with _LOCK:
-        result = render(FrameJob.from_dict(job, job["output"]), threads)
+        result = render(FrameJob.from_dict(job, job["output"]), threads, _warm())
         result["recycled"] = _recycle_if_grown(here)
     return result
 
@@ -69,8 +72,19 @@ def cores() -> int:
         return os.cpu_count() or 1
 
 
-def render(job: FrameJob, threads: int | None = None) -> dict:
-    """Render ``job`` here; what it did, and the warnings it raised."""
+def _warm():
+    """This worker's render_job.WarmPlot, made at its first job."""
+    global _WARM
+    if _WARM is None:
+        from ..render_job import WarmPlot
+
+        _WARM = WarmPlot()
+    return _WARM
+
+
+def render(job: FrameJob, threads: int | None = None, warm=None) -> dict:
+    """Render ``job`` here (in the plot ``warm`` keeps, when it fits: a
+    render_job.WarmPlot); what it did, and the warnings it raised."""
     from ..quiet import quiet
     from ..render_job import run as run_job
 
@@ -82,7 +96,8 @@ def render(job: FrameJob, threads: int | None = None) -> dict:
     started = time.monotonic()
     with warnings.catch_warnings(record=True) as caught, quiet():
         warnings.simplefilter("always")
-        result = run_job(recipe, job.output, volume=_volume(job), sidecar_folder=job.folder)
+        result = run_job(recipe, job.output, volume=_volume(job), sidecar_folder=job.folder,
+                         warm=warm)
     return {"output": job.output, "skipped": False, "seconds": result.seconds,
             "wall": time.monotonic() - started, "pid": os.getpid(), "threads": threads,
             "warnings": sorted({str(w.message) for w in caught})}

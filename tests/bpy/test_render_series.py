@@ -58,3 +58,36 @@ def test_a_series_loads_the_grid_once(empty_scene, grid_loads):
     assert grid_loads() == 1
     p.check()  # its pilots and render in one series, the reference after it
     assert grid_loads() == 1
+
+
+def test_supersampled_renders_into_files_load_the_grid_once(empty_scene, grid_loads,
+                                                           tmp_path):
+    from PIL import Image
+
+    p = volplot.plot("exp(-4*(x*x + y*y + z*z))", shape=(24, 24, 24), resolution=(16, 16))
+    alone = p.render("publication", samples=2, path=tmp_path / "alone.png")  # no series
+    assert alone.settings.supersample > 1  # saved from the downsampled float image
+    images = set(bpy.data.images)
+    grid_loads()
+    with render_series(p.scene):
+        for k in range(3):
+            p.render("publication", samples=2, path=tmp_path / f"{k}.png")
+    assert grid_loads() == 1  # each save went through the series' one canvas image
+    assert set(bpy.data.images) == images
+    for k in range(3):
+        np.testing.assert_array_equal(np.asarray(Image.open(tmp_path / f"{k}.png")),
+                                      np.asarray(Image.open(tmp_path / "alone.png")))
+
+
+def test_views_of_a_series_load_the_grid_once(empty_scene, grid_loads):
+    from volplot.camera import turntable
+    from volplot.scene_camera import set_camera
+
+    p = volplot.plot("exp(-4*(x*x + y*y + z*z))", shape=(24, 24, 24), resolution=(16, 16))
+    p.render("check")
+    grid_loads()
+    with render_series(p.scene):
+        for camera in turntable(p.camera, 3):  # a figure's panels, a turntable's frames
+            set_camera(camera, p.scene)
+            p.render("check")
+    assert grid_loads() == 1  # the scene's camera is set only when it changes
