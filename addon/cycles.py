@@ -135,11 +135,15 @@ def render_series(scene, background=(0.0, 0.0, 0.0)):
         yield scene
         return
     folder = Path(tempfile.mkdtemp(prefix="volplot-render-"))
-    image = bpy.data.images.new("volplot render series", 4, 4, alpha=True, float_buffer=True)
-    image.source, image.filepath = "FILE", str(folder / "render.exr")  # before any render
-    image.alpha_mode = "PREMUL"  # as Blender loads an EXR (read_exr): Cycles' own pixels
-    canvas = _new_canvas(4, 4)
+    made = []
     try:
+        image = bpy.data.images.new("volplot render series", 4, 4, alpha=True,
+                                    float_buffer=True)
+        made.append(image)
+        image.source, image.filepath = "FILE", str(folder / "render.exr")  # before renders
+        image.alpha_mode = "PREMUL"  # as Blender loads an EXR (read_exr): Cycles' pixels
+        canvas = _new_canvas(4, 4)
+        made.append(canvas)
         with borrowed(scene):
             scene.render.use_persistent_data = True
             use_background(scene, background)
@@ -147,8 +151,8 @@ def render_series(scene, background=(0.0, 0.0, 0.0)):
             yield scene
     finally:
         _SERIES.pop(key, None)
-        bpy.data.images.remove(image)
-        bpy.data.images.remove(canvas)
+        for block in made:
+            bpy.data.images.remove(block)
         shutil.rmtree(folder, ignore_errors=True)
 
 

@@ -11,6 +11,7 @@ carry the recipe in a text chunk.
 from __future__ import annotations
 
 import json
+import warnings
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -68,12 +69,15 @@ class WarmPlot:
     """The scratch plot of the last job, kept for the next job when that one differs only
     in its cameras (the frames of a turntable or a camera path): the scene, the grid and
     Cycles' data stay loaded instead of being made again for every frame. A job of another
-    volume, transfer function, clipping or background replaces it; :meth:`close` (or the
-    end of a ``with`` block) removes it with everything it made, and so does any error
-    while it serves a job."""
+    volume, transfer function, clipping, background or resolution replaces it; so does a
+    job that cannot use it (a check, panels of other inputs). :meth:`close` (or the end of
+    a ``with`` block) removes it with everything it made, and so does any error while it
+    serves a job. The warnings raised while the plot was made are raised again for every
+    job it serves, as if it were made anew."""
 
     def __init__(self):
-        self._key, self._stack, self._made = None, None, None
+        self._volume = self._key = self._stack = self._made = None
+        self._warnings, self._shown = [], {}  # the warnings, and a registry as a module's
 
     def __enter__(self):
         return self
@@ -82,18 +86,26 @@ class WarmPlot:
         self.close()
 
     def close(self) -> None:
-        stack, self._key, self._stack, self._made = self._stack, None, None, None
+        stack = self._stack
+        self._volume = self._key = self._stack = self._made = None
+        self._warnings, self._shown = [], {}
         if stack is not None:
             stack.close()
 
     @contextmanager
-    def plot(self, key, make):
-        """What the context manager ``make()`` yields, made once while ``key`` stays."""
-        if key != self._key:
+    def plot(self, volume, key, make):
+        """What the context manager ``make()`` yields, made once while ``volume`` (the
+        same object, held here) and ``key`` stay."""
+        if volume is not self._volume or key != self._key:
             self.close()
-            with ExitStack() as stack:
+            with ExitStack() as stack, warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
                 made = stack.enter_context(make())
-                self._key, self._stack, self._made = key, stack.pop_all(), made
+                self._stack = stack.pop_all()
+            self._volume, self._key, self._made, self._warnings = volume, key, made, caught
+        for w in self._warnings:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno,
+                                   registry=self._shown)
         try:
             yield self._made
         except BaseException:
@@ -125,12 +137,15 @@ def run(recipe: provenance.Recipe, output, volume=None, check: bool = False,
     extra = [provenance.Recipe.from_dict(d, str(output)) for d in
              figure.get("panel_recipes") or []]
     sources = [(recipe, volume)] + list(zip(extra, volumes or [None] * len(extra)))
+    if warm is not None and (check or extra):  # its plot would stand beside this job's
+        warm.close()
+        warm = None
     panels, seconds, comparison = [], 0.0, None
     for k, (r, vol) in enumerate(sources):
         vol = vol if vol is not None else load_input(r, folder)
         part, time, checked = _render_panels(r, vol, output, figure, bare=not _as_figure(
             output, figure, recipe, extra), check=check and k == 0, tolerance=tolerance,
-            warm=None if check or extra else warm)
+            warm=warm)
         panels += part
         seconds += time
         comparison = comparison or checked
@@ -184,10 +199,10 @@ def _render_panels(recipe, volume, output: Path, figure: dict, bare: bool, check
     planes, clip_box = clip_planes(own["clip_planes"]), own["clip_box"]
     args = volume, tf, planes, clip_box, cameras[0].resolution
     if warm is not None:
-        key = (id(volume), json.dumps([recipe.transfer_function, own["clip_planes"],
-                                       clip_box, settings.background,
-                                       cameras[0].resolution], default=str))
-        with warm.plot(key, lambda: _plot_in_series(*args, settings.background)) as made:
+        key = json.dumps([recipe.transfer_function, own["clip_planes"], clip_box,
+                          settings.background, cameras[0].resolution], default=str)
+        with warm.plot(volume, key, lambda: _plot_in_series(*args, settings.background)) \
+                as made:
             return (*_render_cameras(*made, cameras, tf, volume, output, own, bare,
                                      settings), None)
     with _scratch_plot(*args) as made:

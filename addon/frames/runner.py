@@ -147,6 +147,7 @@ def _on_dask(jobs, pending, workers, scheduler, retries, report, b) -> None:
     from .worker import cores, run
 
     cluster = client = None
+    tag = f"volplot-frame-{secrets.token_hex(4)}"
     try:
         if scheduler is None:
             n = min(workers or cores(), len(pending))
@@ -155,7 +156,6 @@ def _on_dask(jobs, pending, workers, scheduler, retries, report, b) -> None:
             client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
         by_host = _workers_by_host(client)
         report.workers = sum(by_host.values())
-        tag = f"volplot-frame-{secrets.token_hex(4)}"
         lost = dict.fromkeys(pending, 0)
 
         def submit(k):
@@ -195,10 +195,34 @@ def _on_dask(jobs, pending, workers, scheduler, retries, report, b) -> None:
             b.update(1)
             b.set_postfix_str(_status(report, _running(client, tag)))
     finally:
+        if client is not None:
+            _close_warm_plots(client, tag)
         if client is not None and client is not scheduler:
             client.close()
         if cluster is not None:
             cluster.close()
+
+
+#: Seconds the end of a run waits for its workers to remove the plots they keep.
+CLOSE_WAIT_S = 10.0
+
+
+def _close_warm_plots(client, tag: str) -> None:
+    """Have every worker remove the plot it keeps between frames (frames.worker.close_warm),
+    as a task of its own: bpy is not thread-safe, and a task runs on the thread that
+    renders. A worker that is gone or busy past CLOSE_WAIT_S keeps it until it exits."""
+    from distributed import wait
+
+    from .worker import close_warm
+
+    try:
+        workers = list(client.scheduler_info(n_workers=-1)["workers"])
+        futures = [client.submit(close_warm, key=f"{tag}-close-{k}", workers=[w],
+                                 allow_other_workers=False, pure=False)
+                   for k, w in enumerate(workers)]
+        wait(futures, timeout=CLOSE_WAIT_S)
+    except Exception:  # the cluster may be going away; its workers' ends clean up the rest
+        pass
 
 
 #: Seconds between looks at a frame run's progress.

@@ -1,8 +1,9 @@
-"""What a frame worker process runs: one job at a time, each in a scene of its own that is
-removed with everything it made (render_job.run), with Cycles' threads set so that the
-workers on one machine share its cores; the inputs it read are kept for the worker's next
-jobs (a time series' 4-D file is read once per worker), and so is the last job's plot for a
-next job that differs only in its camera (render_job.WarmPlot: a turntable's frames).
+"""What a frame worker process runs: one job at a time, each in a scene of its own
+(render_job.run), with Cycles' threads set so that the workers on one machine share its
+cores. The inputs it read are kept for the worker's next jobs (a time series' 4-D file is
+read once per worker), and so is the last job's plot for a next job that differs only in
+its camera (render_job.WarmPlot: a turntable's frames); the runner has every worker remove
+that plot, with everything it made, when the run ends (:func:`close_warm`).
 
 bpy holds one scene per process and is not thread-safe, so jobs in one process run one after
 the other whatever the worker's thread count. Blender keeps every grid file it rendered
@@ -80,6 +81,14 @@ def _warm():
 
         _WARM = WarmPlot()
     return _WARM
+
+
+def close_warm() -> None:
+    """Remove the plot this worker keeps (its scene, grid, Cycles' data and render folder):
+    the runner's last task on each worker, so on the thread that renders."""
+    with _LOCK:
+        if _WARM is not None:
+            _WARM.close()
 
 
 def render(job: FrameJob, threads: int | None = None, warm=None) -> dict:

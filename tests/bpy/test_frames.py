@@ -75,7 +75,8 @@ def test_a_task_the_scheduler_drops_is_submitted_again(tmp_path, monkeypatch):
 
         def wrapped(*args, key, **kw):
             future = submit(*args, key=key, **kw)
-            submitted.append(key.rsplit("-", 2)[1:])
+            if "-close-" not in key:  # frames, not the workers' last task (close_warm)
+                submitted.append(key.rsplit("-", 2)[1:])
             if key.endswith("-0-0"):  # frame 0's first try
                 client.cancel(future)
             return future

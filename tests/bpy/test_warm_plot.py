@@ -34,16 +34,23 @@ def blob(tmp_path):
 
 @pytest.fixture
 def plots_made(monkeypatch):
-    """How many plots volplot.plot made since the test began."""
+    """How many plots volplot.plot made since the test began (``.names``: their objects'
+    names)."""
     made = []
     plot = volplot.plotting.plot
 
     def counted(*args, **kwargs):
-        made.append(1)
-        return plot(*args, **kwargs)
+        p = plot(*args, **kwargs)
+        made.append(p.object.name)
+        return p
 
     monkeypatch.setattr(volplot.plotting, "plot", counted)
-    return lambda: len(made)
+
+    def count():
+        return len(made)
+
+    count.names = made
+    return count
 
 
 def _turntable(blob, folder, cmap="viridis", frames=3):
@@ -91,3 +98,36 @@ def test_a_frame_that_fails_takes_the_plot_with_it(blob, tmp_path, plots_made):
     assert _blocks() == before
     alone = render_job.run(recipes[2], tmp_path / "alone.png", volume=volplot.load(blob))
     np.testing.assert_array_equal(_pixels(jobs[2].output), _pixels(alone.output))
+
+
+def test_a_checked_job_after_frames_plots_as_if_alone(blob, tmp_path, plots_made):
+    """A job that cannot use the kept plot (a check) removes it first: its scratch volume
+    has the name it has alone (Cycles' sampling depends on it), not a suffixed one."""
+    recipes = _turntable(blob, tmp_path, frames=2)
+    volume = volplot.load(blob)
+    before = _blocks()
+    with render_job.WarmPlot() as warm:
+        render_job.run(recipes[0], tmp_path / "a.png", volume=volume, warm=warm)
+        checked = render_job.run(recipes[1], tmp_path / "b.png", volume=volume, check=True,
+                                 warm=warm)
+    assert plots_made.names == [render_job.SCRATCH_NAME] * 2
+    assert checked.check.rmse < 1e-3 and _blocks() == before
+
+
+def test_dask_workers_remove_their_plots_when_the_run_ends(blob, tmp_path, monkeypatch):
+    """On a cluster that outlives the run, each worker's kept plot (its scene, grid,
+    Cycles' data and render folder) is gone when render_frames returns."""
+    from volplot.frames.runner import local_cluster
+
+    temp = tmp_path / "tmp"
+    temp.mkdir()
+    monkeypatch.setenv("TMPDIR", str(temp))  # the workers' temporary folders
+    jobs = jobs_from_recipes(_turntable(blob, tmp_path, frames=2), tmp_path / "o" / "f.png")
+    cluster, client = local_cluster(1)
+    try:
+        report = render_frames(jobs, scheduler=client, progress=False)
+        assert report.ok and report.workers == 1
+        assert not list(temp.glob("volplot-render-*"))  # the worker still runs
+    finally:
+        client.close()
+        cluster.close()
