@@ -31,6 +31,18 @@ def empty_scene():
     return scene
 
 
+@pytest.fixture
+def blob(tmp_path):
+    """``blob.npy`` in the test's folder: a 24³ Gaussian, elongated unevenly along the axes
+    so that a turntable's frames differ."""
+    import numpy as np
+
+    x, y, z = np.meshgrid(*[np.linspace(-1, 1, 24)] * 3, indexing="ij")
+    a = np.exp(-5 * (x**2 + 3 * y**2 + 1.5 * z**2)).astype(np.float32)
+    np.save(tmp_path / "blob.npy", a)
+    return tmp_path / "blob.npy"
+
+
 @pytest.fixture(scope="session")
 def built_zip(tmp_path_factory) -> Path:
     """The extension zip a Linux x86-64 user installs, built by tools/build.py as a release

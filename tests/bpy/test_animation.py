@@ -3,20 +3,10 @@ without re-rendering, and GIF/MP4 movies (issue: publication figures, animations
 
 
 import numpy as np
-import pytest
 from cli_runner import run
 from PIL import Image
 
 from volplot.provenance import read_sidecar
-
-
-@pytest.fixture
-def blob(tmp_path):
-    x, y, z = np.meshgrid(*[np.linspace(-1, 1, 24)] * 3, indexing="ij")
-    a = np.exp(-5 * (x**2 + 3 * y**2 + 1.5 * z**2)).astype(np.float32)  # not round: it turns
-    np.save(tmp_path / "blob.npy", a)
-    return tmp_path / "blob.npy"
-
 
 SMALL = ("--size", "40x40", "--samples", "1", "--opacity-from", "20%")
 

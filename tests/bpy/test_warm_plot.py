@@ -25,14 +25,6 @@ def _blocks():
 
 
 @pytest.fixture
-def blob(tmp_path):
-    x, y, z = np.meshgrid(*[np.linspace(-1, 1, 24)] * 3, indexing="ij")
-    a = np.exp(-5 * (x**2 + 3 * y**2 + 1.5 * z**2)).astype(np.float32)  # not round: it turns
-    np.save(tmp_path / "blob.npy", a)
-    return tmp_path / "blob.npy"
-
-
-@pytest.fixture
 def plots_made(monkeypatch):
     """How many plots volplot.plot made since the test began (``.names``: their objects'
     names)."""
